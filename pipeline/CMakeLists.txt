@@ -1,0 +1,15 @@
+# The `tait` command: the command line, batch scheduling over frames, progress and reports.
+add_library(tait_pipeline STATIC
+  common.cpp
+  cmd_info.cpp
+  cmd_export_particles.cpp
+  cmd_simulate.cpp
+  cmd_reconstruct.cpp)
+target_include_directories(tait_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tait_pipeline
+  PUBLIC tait_cache tait_sim tait_reconstruct CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb
+  PRIVATE tait_options)
+
+add_executable(tait main.cpp)
+target_compile_definitions(tait PRIVATE TAIT_VERSION="${PROJECT_VERSION}")
+target_link_libraries(tait PRIVATE tait_pipeline tait_options)

@@ -1,0 +1,131 @@
+#include "common.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include <tbb/info.h>
+#include <tbb/task_arena.h>
+
+#include "tait/cache/atomic_file.h"
+#include "tait/errors.h"
+
+namespace tait::cli {
+
+void add_common_options(CLI::App* app, CommonOptions& options) {
+  app->add_option("--threads", options.threads, "worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+  app->add_flag("--quiet,-q", options.quiet, "no progress and no summary line");
+}
+
+std::unique_ptr<tbb::global_control> limit_threads(const CommonOptions& options) {
+  if (options.threads <= 0) return nullptr;
+  return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                               static_cast<std::size_t>(options.threads));
+}
+
+int active_threads() {
+  return static_cast<int>(
+      tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+}
+
+int run_guarded(const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const InputError& e) {
+    std::cerr << "tait: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "tait: error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+void write_json_atomically(const std::string& path, const nlohmann::json& document) {
+  write_file_atomically(path, document.dump(2) + "\n");
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+namespace {
+
+std::string format_duration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "--";
+  const long s = std::lround(seconds);
+  char buffer[32];
+  if (s >= 3600)
+    std::snprintf(buffer, sizeof buffer, "%ldh%02ldm", s / 3600, (s / 60) % 60);
+  else if (s >= 60)
+    std::snprintf(buffer, sizeof buffer, "%ldm%02lds", s / 60, s % 60);
+  else
+    std::snprintf(buffer, sizeof buffer, "%lds", s);
+  return buffer;
+}
+
+// How often the terminal line is redrawn at most: often enough to look alive, rarely enough
+// that drawing costs nothing next to the work.
+constexpr double kRedrawInterval = 0.2; // s
+
+} // namespace
+
+Progress::Progress(std::string label, std::size_t total, bool quiet)
+    : label_(std::move(label)), total_(total), quiet_(quiet),
+      interactive_(!quiet && isatty(STDERR_FILENO) == 1),
+      start_(std::chrono::steady_clock::now()), last_draw_(start_) {
+  redraw(true);
+}
+
+Progress::~Progress() {
+  if (!finished_ && interactive_) std::cerr << "\n";
+}
+
+void Progress::phase(const std::string& name) {
+  phase_ = name;
+  redraw(false);
+}
+
+void Progress::advance(std::size_t n) {
+  done_ += n;
+  redraw(done_ == total_);
+}
+
+void Progress::redraw(bool force) {
+  if (!interactive_) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (!force && std::chrono::duration<double>(now - last_draw_).count() < kRedrawInterval) return;
+  last_draw_ = now;
+  const double elapsed = seconds_since(start_);
+  const double rate = elapsed > 0 ? done_ / elapsed : 0.0;
+  const double eta = rate > 0 ? (total_ - done_) / rate : -1.0;
+  std::ostringstream line;
+  line << "\r\033[K" << label_ << " " << done_ << "/" << total_;
+  if (total_ > 0) line << " (" << (100 * done_ / total_) << "%)";
+  char rate_text[32];
+  std::snprintf(rate_text, sizeof rate_text, "%.2f", rate);
+  line << "  " << rate_text << "/s  ETA " << format_duration(eta);
+  if (!phase_.empty()) line << "  " << phase_;
+  std::cerr << line.str() << std::flush;
+}
+
+void Progress::finish(const std::string& extra) {
+  if (finished_ || quiet_) {
+    finished_ = true;
+    return;
+  }
+  finished_ = true;
+  const double elapsed = seconds_since(start_);
+  if (interactive_) std::cerr << "\r\033[K";
+  char rate_text[32];
+  std::snprintf(rate_text, sizeof rate_text, "%.2f", elapsed > 0 ? done_ / elapsed : 0.0);
+  std::cerr << label_ << ": " << done_ << "/" << total_ << " done in " << format_duration(elapsed)
+            << " (" << rate_text << "/s)";
+  if (!extra.empty()) std::cerr << ", " << extra;
+  std::cerr << "\n";
+}
+
+} // namespace tait::cli

@@ -1,0 +1,3 @@
+tait_add_test(test_cli SOURCES test_cli.cpp LIBS tait_cache)
+add_dependencies(test_cli tait)
+target_include_directories(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/tests/cache)

@@ -1,6 +1,7 @@
 # The `tait` command: the command line, batch scheduling over frames, progress and reports.
 add_library(tait_pipeline STATIC
   common.cpp
+  preview.cpp
   cmd_info.cpp
   cmd_export_particles.cpp
   cmd_simulate.cpp
@@ -8,6 +9,7 @@ add_library(tait_pipeline STATIC
 target_include_directories(tait_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tait_pipeline
   PUBLIC tait_cache tait_sim tait_reconstruct CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb
+  ZLIB::ZLIB
   PRIVATE tait_options)
 
 add_executable(tait main.cpp)

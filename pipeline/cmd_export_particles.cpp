@@ -18,8 +18,8 @@ struct ExportOptions {
 
 Command add_export_particles_command(CLI::App& root) {
   auto options = std::make_shared<ExportOptions>();
-  auto* app = root.add_subcommand(
-      "export-particles", "Write a cache frame as binary PLY or legacy VTK particles");
+  auto* app = root.add_subcommand("export-particles",
+                                  "Write a cache frame as binary PLY or legacy VTK particles");
   app->add_option("FRAME", options->input, "cache frame (frame_NNNNN.vdb)")->required();
   app->add_option("-o,--output", options->output, "output file, .ply or .vtk")->required();
   add_common_options(app, options->common);

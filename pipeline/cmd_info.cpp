@@ -1,15 +1,18 @@
-// tait info FILE: what a cache frame, a cache folder or a particle file holds.
+// tait info FILE: what a cache frame, a cache folder, a particle file or a mesh file holds.
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <limits>
+#include <sstream>
 
 #include "common.h"
 #include "tait/cache/frame.h"
 #include "tait/cache/point_files.h"
 #include "tait/errors.h"
+#include "tait/reconstruct/mesh_info.h"
 
 namespace tait::cli {
 namespace {
@@ -68,7 +71,8 @@ nlohmann::json describe_particles(const std::string& path, const cache::Particle
     attributes.push_back("v");
     std::vector<float> speed;
     speed.reserve(frame.size());
-    for (const auto& v : frame.velocity) speed.push_back(std::hypot(v[0], v[1], v[2]));
+    for (const auto& v : frame.velocity)
+      speed.push_back(std::hypot(v[0], v[1], v[2]));
     j["speed"] = range_of(speed);
   }
   if (!frame.density.empty()) {
@@ -96,6 +100,40 @@ void print_text(const nlohmann::json& j, int indent = 0) {
       std::cout << it->dump() << "\n";
     }
   }
+}
+
+// A PLY file is a mesh when its header declares faces, a particle file otherwise.
+bool ply_has_faces(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line == "end_header") break;
+    std::istringstream words(line);
+    std::string keyword, element;
+    long long count = 0;
+    if (words >> keyword >> element >> count && keyword == "element" && element == "face")
+      return count > 0;
+  }
+  return false;
+}
+
+nlohmann::json describe_mesh(const std::string& path) {
+  const reconstruct::MeshSummary mesh = reconstruct::summarize_mesh_file(path);
+  return {{"file", path},
+          {"kind", "mesh"},
+          {"file_bytes", fs::file_size(path)},
+          {"vertices", mesh.vertices},
+          {"triangles", mesh.triangles},
+          {"closed", mesh.closed},
+          {"manifold", mesh.manifold},
+          {"components", mesh.components},
+          {"area", mesh.area},
+          {"volume", mesh.volume},
+          {"bounds_min", mesh.bounds_min},
+          {"bounds_max", mesh.bounds_max},
+          {"has_normals", mesh.has_normals},
+          {"vertex_attributes", mesh.vertex_attributes}};
 }
 
 std::string extension_of(const std::string& path) {
@@ -126,25 +164,33 @@ nlohmann::json describe(const std::string& path) {
   if (!fs::exists(path, ec)) throw InputError(path + ": no such file");
   const std::string ext = extension_of(path);
   if (ext == ".vdb") return describe_particles(path, cache::read_frame(path), "tait cache frame");
+  if (ext == ".obj" || ext == ".glb" || ext == ".gltf" || ext == ".stl" ||
+      (ext == ".ply" && ply_has_faces(path)))
+    return describe_mesh(path);
   if (ext == ".ply" || ext == ".vtk" || ext == ".xyz")
     return describe_particles(path, cache::read_point_file(path), "particle file");
-  throw InputError(path + ": unknown file type '" + ext + "' (expected .vdb, .ply, .vtk, .xyz)");
+  throw InputError(path + ": unknown file type '" + ext +
+                   "' (expected .vdb, .ply, .vtk, .xyz, or a mesh: .obj, .glb, .gltf, .stl)");
 }
 
 } // namespace
 
 Command add_info_command(CLI::App& root) {
   auto options = std::make_shared<InfoOptions>();
-  auto* app = root.add_subcommand("info", "Describe a cache frame, cache folder or particle file");
-  app->add_option("FILE", options->path, "a .vdb cache frame, a cache folder, or .ply/.vtk/.xyz")
+  auto* app =
+      root.add_subcommand("info", "Describe a cache frame, cache folder, particle file or mesh");
+  app->add_option("FILE", options->path,
+                  "a .vdb cache frame, a cache folder, .ply/.vtk/.xyz particles, or a mesh")
       ->required();
   app->add_flag("--json", options->json, "print JSON instead of text");
   add_common_options(app, options->common);
   return {app, [options]() -> int {
             auto threads = limit_threads(options->common);
             const nlohmann::json j = describe(options->path);
-            if (options->json) std::cout << j.dump(2) << "\n";
-            else print_text(j);
+            if (options->json)
+              std::cout << j.dump(2) << "\n";
+            else
+              print_text(j);
             return 0;
           }};
 }

@@ -75,8 +75,8 @@ constexpr double kRedrawInterval = 0.2; // s
 
 Progress::Progress(std::string label, std::size_t total, bool quiet)
     : label_(std::move(label)), total_(total), quiet_(quiet),
-      interactive_(!quiet && isatty(STDERR_FILENO) == 1),
-      start_(std::chrono::steady_clock::now()), last_draw_(start_) {
+      interactive_(!quiet && isatty(STDERR_FILENO) == 1), start_(std::chrono::steady_clock::now()),
+      last_draw_(start_) {
   redraw(true);
 }
 

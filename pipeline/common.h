@@ -12,7 +12,6 @@
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
-
 namespace tait::cli {
 
 /// Options every command takes.

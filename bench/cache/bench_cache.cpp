@@ -49,7 +49,8 @@ void BM_CacheWrite(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
   const auto frame = water_block(n);
   const std::string path = scratch_file();
-  for (auto _ : state) tait::cache::write_frame(path, frame);
+  for (auto _ : state)
+    tait::cache::write_frame(path, frame);
   state.counters["particles_per_s"] =
       benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["bytes_per_particle"] = static_cast<double>(fs::file_size(path)) / n;
@@ -60,7 +61,8 @@ void BM_CacheRead(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
   const std::string path = scratch_file();
   tait::cache::write_frame(path, water_block(n));
-  for (auto _ : state) benchmark::DoNotOptimize(tait::cache::read_frame(path));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(tait::cache::read_frame(path));
   state.counters["particles_per_s"] =
       benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["bytes_per_particle"] = static_cast<double>(fs::file_size(path)) / n;

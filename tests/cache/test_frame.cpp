@@ -237,7 +237,8 @@ TEST(CacheDeathTest, KilledBeforeRenameLeavesNoFrame) {
 TEST(Cache, ListFramesSortsByIndexAndIgnoresOtherFiles) {
   test::ScratchDir dir("list");
   const ParticleFrame frame = test::random_frame(3);
-  for (int f : {10, 2, 0}) cache::write_frame(dir.file(cache::frame_file_name(f)), frame);
+  for (int f : {10, 2, 0})
+    cache::write_frame(dir.file(cache::frame_file_name(f)), frame);
   write_file_atomically(dir.file("run.json"), "{}");
   write_file_atomically(dir.file(".frame_00003.vdb.tmp.1"), "partial");
   const auto frames = cache::list_frames(dir.path().string());

@@ -22,7 +22,8 @@ void expect_float_equal_frames(const ParticleFrame& written, const ParticleFrame
   for (std::size_t i = 0; i < written.size(); ++i) {
     for (int c = 0; c < 3; ++c) {
       // Particle files store float positions (what ParaView and other tools expect).
-      EXPECT_EQ(read.position[i][c], static_cast<double>(static_cast<float>(written.position[i][c])));
+      EXPECT_EQ(read.position[i][c],
+                static_cast<double>(static_cast<float>(written.position[i][c])));
       EXPECT_EQ(read.velocity[i][c], written.velocity[i][c]);
     }
     EXPECT_EQ(read.density[i], written.density[i]);
@@ -87,12 +88,14 @@ TEST(PointFiles, ForeignBigEndianPlyWithLeadingElement) {
   auto put = [&](float f) {
     unsigned char b[4];
     std::memcpy(b, &f, 4);
-    for (int i = 3; i >= 0; --i) bytes.push_back(static_cast<char>(b[i]));
+    for (int i = 3; i >= 0; --i)
+      bytes.push_back(static_cast<char>(b[i]));
   };
   bytes.push_back(2);
   put(9.f);
   put(8.f);
-  for (float f : {1.f, 2.f, 3.f, 4.f, 5.f, 6.f}) put(f);
+  for (float f : {1.f, 2.f, 3.f, 4.f, 5.f, 6.f})
+    put(f);
   write_file_atomically(dir.file("b.ply"), bytes);
   const ParticleFrame frame = cache::read_point_file(dir.file("b.ply"));
   ASSERT_EQ(frame.size(), 2u);
@@ -140,7 +143,8 @@ TEST(PointFiles, TruncatedFilesAreClearErrors) {
     std::ifstream in(path, std::ios::binary);
     std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     for (double fraction : {0.05, 0.5, 0.9}) {
-      write_file_atomically(path, bytes.substr(0, static_cast<std::size_t>(fraction * bytes.size())));
+      write_file_atomically(path,
+                            bytes.substr(0, static_cast<std::size_t>(fraction * bytes.size())));
       try {
         cache::read_point_file(path);
         ADD_FAILURE() << name << " truncated to " << fraction << " was accepted";
@@ -162,8 +166,9 @@ TEST(PointFiles, InconsistentPlyHeaderNamesTheLine) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("line 5"), std::string::npos) << e.what();
   }
-  write_file_atomically(dir.file("noz.ply"), "ply\nformat ascii 1.0\nelement vertex 1\n"
-                                             "property float x\nproperty float y\nend_header\n0 0\n");
+  write_file_atomically(dir.file("noz.ply"),
+                        "ply\nformat ascii 1.0\nelement vertex 1\n"
+                        "property float x\nproperty float y\nend_header\n0 0\n");
   EXPECT_THROW(cache::read_point_file(dir.file("noz.ply")), InputError);
   EXPECT_THROW(cache::read_point_file(dir.file("p.obj")), InputError);
 }

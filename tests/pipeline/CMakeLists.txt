@@ -1,3 +1,6 @@
 tait_add_test(test_cli SOURCES test_cli.cpp LIBS tait_cache)
 add_dependencies(test_cli tait)
 target_include_directories(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/tests/cache)
+
+tait_add_test(test_preview SOURCES test_preview.cpp LIBS tait_pipeline ZLIB::ZLIB)
+target_include_directories(test_preview PRIVATE ${PROJECT_SOURCE_DIR}/tests/cache)

@@ -25,8 +25,8 @@ inline std::string slurp(const std::string& path) {
 /// Runs `build/bin/tait ARGS` (ARGS already shell-quoted as needed), stdin from /dev/null.
 inline CommandResult run_tait(const std::string& args, const std::string& scratch) {
   const std::string out = scratch + "/.stdout", err = scratch + "/.stderr";
-  const std::string command = std::string(TAIT_BINARY_DIR) + "/bin/tait " + args + " < /dev/null > '" +
-                              out + "' 2> '" + err + "'";
+  const std::string command = std::string(TAIT_BINARY_DIR) + "/bin/tait " + args +
+                              " < /dev/null > '" + out + "' 2> '" + err + "'";
   const int raw = std::system(command.c_str());
   CommandResult result;
   result.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
@@ -40,7 +40,8 @@ inline CommandResult run_tait(const std::string& args, const std::string& scratc
 /// Number of lines in a text.
 inline int line_count(const std::string& text) {
   int n = 0;
-  for (char c : text) n += c == '\n';
+  for (char c : text)
+    n += c == '\n';
   return n;
 }
 

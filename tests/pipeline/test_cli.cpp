@@ -111,8 +111,8 @@ TEST(Cli, UnwritableOutputExitsOne) {
   test::ScratchDir dir("unwritable");
   const std::string path = dir.file("frame_00000.vdb");
   cache::write_frame(path, test::random_frame(10));
-  const auto result = run_tait("export-particles '" + path + "' -o /nonexistent-dir/p.ply",
-                               dir.path().string());
+  const auto result =
+      run_tait("export-particles '" + path + "' -o /nonexistent-dir/p.ply", dir.path().string());
   EXPECT_EQ(result.status, 1) << result.err;
   EXPECT_NE(result.err.find("/nonexistent-dir/p.ply"), std::string::npos) << result.err;
 }

@@ -34,8 +34,7 @@ void sync_path(const std::string& path, bool directory) {
 
 } // namespace
 
-void write_atomically(const std::string& path,
-                      const std::function<void(const std::string&)>& write,
+void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write,
                       const std::function<void(const std::string&)>& before_rename) {
   const std::string temporary = temporary_name(path);
   try {
@@ -43,8 +42,7 @@ void write_atomically(const std::string& path,
     sync_path(temporary, false);
     if (before_rename) before_rename(temporary);
     if (std::rename(temporary.c_str(), path.c_str()) != 0)
-      throw RunError(path + ": cannot rename temporary file into place: " +
-                     std::strerror(errno));
+      throw RunError(path + ": cannot rename temporary file into place: " + std::strerror(errno));
   } catch (...) {
     std::error_code ignored;
     fs::remove(temporary, ignored);

@@ -44,7 +44,9 @@ constexpr const char* kKeyCount = "particle_count";
 // Fallback voxel size when a frame carries no spacing (an imported point set), m.
 constexpr double kFallbackVoxelSize = 0.1;
 
-void initialise_openvdb() { openvdb::initialize(); } // idempotent and thread-safe in OpenVDB 10
+void initialise_openvdb() {
+  openvdb::initialize();
+} // idempotent and thread-safe in OpenVDB 10
 
 template <typename T> bool all_finite(const T& value) {
   if constexpr (std::is_floating_point_v<T>) {
@@ -166,8 +168,9 @@ VdbLayout read_layout(const std::string& path) {
   if (layout.file_size < 8 || read.value<std::int64_t>("magic") != kVdbMagic)
     throw InputError(path + ": not an OpenVDB file (wrong magic number)");
   const auto version = read.value<std::uint32_t>("file version");
-  if (version < 222) throw InputError(path + ": OpenVDB file version " + std::to_string(version) +
-                                      " is too old for a tait cache");
+  if (version < 222)
+    throw InputError(path + ": OpenVDB file version " + std::to_string(version) +
+                     " is too old for a tait cache");
   read.skip(8 + 1 + kUuidLength, "library version and UUID");
   const auto meta_count = read.value<std::int32_t>("file metadata count");
   if (meta_count < 0 || meta_count > 4096) throw InputError(path + ": damaged file metadata");
@@ -212,7 +215,8 @@ public:
       mix(word);
     }
     std::uint64_t tail = size;
-    for (; i < size; ++i) tail = (tail << 8) | bytes[i];
+    for (; i < size; ++i)
+      tail = (tail << 8) | bytes[i];
     mix(tail);
   }
   template <typename T> void add(const std::vector<T>& values) {
@@ -240,8 +244,8 @@ void hash_frame(const ParticleFrame& frame, double voxel_size, ContentHash& hash
   hash.add(frame.pressure);
   hash.add(frame.id);
   const FrameMetadata& m = frame.meta;
-  for (double v : {m.time, m.particle_mass, m.rest_density, m.particle_spacing, m.support_radius,
-                   voxel_size})
+  for (double v :
+       {m.time, m.particle_mass, m.rest_density, m.particle_spacing, m.support_radius, voxel_size})
     hash.add_value(v);
   hash.add_value(m.frame);
   hash.add(m.kernel);
@@ -256,9 +260,8 @@ void hash_frame(const ParticleFrame& frame, double voxel_size, ContentHash& hash
 void stamp_uuid(const std::string& path, const ContentHash& hash) {
   const std::uint64_t h1 = hash.first(), h2 = hash.second();
   char uuid[kUuidLength + 1];
-  std::snprintf(uuid, sizeof uuid, "%08x-%04x-8%03x-%04x-%012llx",
-                static_cast<unsigned>(h1 >> 32), static_cast<unsigned>((h1 >> 16) & 0xffff),
-                static_cast<unsigned>(h1 & 0xfff),
+  std::snprintf(uuid, sizeof uuid, "%08x-%04x-8%03x-%04x-%012llx", static_cast<unsigned>(h1 >> 32),
+                static_cast<unsigned>((h1 >> 16) & 0xffff), static_cast<unsigned>(h1 & 0xfff),
                 static_cast<unsigned>(0x8000 | ((h2 >> 48) & 0x3fff)),
                 static_cast<unsigned long long>(h2 & 0xffffffffffffULL));
   std::fstream file(path, std::ios::binary | std::ios::in | std::ios::out);
@@ -406,13 +409,13 @@ void write_frame(const std::string& path, const ParticleFrame& frame,
   auto transform = openvdb::math::Transform::createLinearTransform(voxel_size);
 
   const AttributeList<Vec3d> positions(frame.position);
-  auto index_grid = openvdb::tools::createPointIndexGrid<openvdb::tools::PointIndexGrid>(
-      positions, *transform);
+  auto index_grid =
+      openvdb::tools::createPointIndexGrid<openvdb::tools::PointIndexGrid>(positions, *transform);
   // Positions as full 32-bit float offsets within their voxel (NullCodec): 16-bit fixed point
   // would quantise to voxel/65536 = 3e-5 spacings (too coarse for resumable, bit-exact caches),
   // float gives about 6e-8 voxels at any distance from the origin, for 12 bytes a particle.
-  auto grid = vp::createPointDataGrid<vp::NullCodec, vp::PointDataGrid>(*index_grid, positions,
-                                                                        *transform);
+  auto grid =
+      vp::createPointDataGrid<vp::NullCodec, vp::PointDataGrid>(*index_grid, positions, *transform);
   grid->setName(kGridName);
   auto& tree = grid->tree();
   const auto& index_tree = index_grid->tree();
@@ -489,8 +492,8 @@ ParticleFrame read_frame(const std::string& path) {
   const std::size_t n = first.back();
   const auto expected = required_meta<openvdb::Int64Metadata, int64_t>(path, *grid, kKeyCount);
   if (static_cast<int64_t>(n) != expected)
-    throw InputError(path + ": holds " + std::to_string(n) + " particles, metadata '" +
-                     kKeyCount + "' says " + std::to_string(expected));
+    throw InputError(path + ": holds " + std::to_string(n) + " particles, metadata '" + kKeyCount +
+                     "' says " + std::to_string(expected));
   if (n == 0) return frame;
 
   const auto& descriptor = leaves.front()->attributeSet().descriptor();

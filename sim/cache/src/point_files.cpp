@@ -62,13 +62,13 @@ bool read_binary_scalar(std::istream& in, const std::string& type, bool little_e
 }
 
 bool known_type(const std::string& type) {
-  static const char* names[] = {"float",  "float32",       "double",        "float64",
-                                "char",   "int8",          "uchar",         "uint8",
-                                "short",  "int16",         "ushort",        "uint16",
-                                "int",    "int32",         "uint",          "uint32",
-                                "long",   "vtktypeint64",  "vtkIdType",     "int64",
-                                "unsigned_char", "unsigned_short", "unsigned_int",
-                                "unsigned_long", "vtktypeuint64", "uint64"};
+  static const char* names[] = {"float",         "float32",        "double",       "float64",
+                                "char",          "int8",           "uchar",        "uint8",
+                                "short",         "int16",          "ushort",       "uint16",
+                                "int",           "int32",          "uint",         "uint32",
+                                "long",          "vtktypeint64",   "vtkIdType",    "int64",
+                                "unsigned_char", "unsigned_short", "unsigned_int", "unsigned_long",
+                                "vtktypeuint64", "uint64"};
   return std::find(std::begin(names), std::end(names), type) != std::end(names);
 }
 
@@ -122,14 +122,16 @@ struct SlotColumns {
     ParticleFrame frame;
     frame.position.resize(n);
     const auto &x = columns.at(Slot::x), &y = columns.at(Slot::y), &z = columns.at(Slot::z);
-    for (std::size_t i = 0; i < n; ++i) frame.position[i] = {x[i], y[i], z[i]};
+    for (std::size_t i = 0; i < n; ++i)
+      frame.position[i] = {x[i], y[i], z[i]};
     if (has(Slot::vx) || has(Slot::vy) || has(Slot::vz)) {
       frame.velocity.assign(n, {0.f, 0.f, 0.f});
       for (int c = 0; c < 3; ++c) {
         const Slot s = c == 0 ? Slot::vx : c == 1 ? Slot::vy : Slot::vz;
         if (!has(s)) continue;
         const auto& col = columns.at(s);
-        for (std::size_t i = 0; i < n; ++i) frame.velocity[i][c] = static_cast<float>(col[i]);
+        for (std::size_t i = 0; i < n; ++i)
+          frame.velocity[i][c] = static_cast<float>(col[i]);
       }
     }
     if (has(Slot::rho)) {
@@ -143,7 +145,8 @@ struct SlotColumns {
     frame.id.resize(n);
     if (has(Slot::id)) {
       const auto& col = columns.at(Slot::id);
-      for (std::size_t i = 0; i < n; ++i) frame.id[i] = static_cast<std::int32_t>(col[i]);
+      for (std::size_t i = 0; i < n; ++i)
+        frame.id[i] = static_cast<std::int32_t>(col[i]);
     } else {
       std::iota(frame.id.begin(), frame.id.end(), 0);
     }
@@ -158,14 +161,22 @@ struct SlotColumns {
 // Metadata carried as "comment tait KEY VALUE" lines (PLY) or in the VTK title line.
 void parse_meta_pair(FrameMetadata& meta, const std::string& key, const std::string& value) {
   try {
-    if (key == "frame") meta.frame = std::stoi(value);
-    else if (key == "time") meta.time = std::stod(value);
-    else if (key == "particle_mass") meta.particle_mass = std::stod(value);
-    else if (key == "rest_density") meta.rest_density = std::stod(value);
-    else if (key == "particle_spacing") meta.particle_spacing = std::stod(value);
-    else if (key == "support_radius") meta.support_radius = std::stod(value);
-    else if (key == "kernel") meta.kernel = value;
-    else if (key == "scene_name") meta.scene_name = value;
+    if (key == "frame")
+      meta.frame = std::stoi(value);
+    else if (key == "time")
+      meta.time = std::stod(value);
+    else if (key == "particle_mass")
+      meta.particle_mass = std::stod(value);
+    else if (key == "rest_density")
+      meta.rest_density = std::stod(value);
+    else if (key == "particle_spacing")
+      meta.particle_spacing = std::stod(value);
+    else if (key == "support_radius")
+      meta.support_radius = std::stod(value);
+    else if (key == "kernel")
+      meta.kernel = value;
+    else if (key == "scene_name")
+      meta.scene_name = value;
   } catch (const std::exception&) {
     // An unparsable informational value is ignored: the points themselves are what matter.
   }
@@ -183,7 +194,8 @@ std::string meta_pairs(const FrameMetadata& m) {
 void parse_meta_line(FrameMetadata& meta, const std::string& text) {
   std::istringstream in(text);
   std::string key, value;
-  while (in >> key >> value) parse_meta_pair(meta, key, value);
+  while (in >> key >> value)
+    parse_meta_pair(meta, key, value);
 }
 
 // ---------------------------------------------------------------- PLY
@@ -247,7 +259,8 @@ ParticleFrame read_ply(const std::string& path) {
       PlyProperty property;
       std::string type;
       words >> type;
-      if (type == "list") words >> property.count_type >> property.type >> property.name;
+      if (type == "list")
+        words >> property.count_type >> property.type >> property.name;
       else {
         property.type = type;
         words >> property.name;
@@ -281,7 +294,8 @@ ParticleFrame read_ply(const std::string& path) {
       slots.push_back(is_vertex && property.count_type.empty() ? slot_for(property.name)
                                                                : Slot::none);
     std::vector<std::vector<double>*> targets;
-    for (Slot s : slots) targets.push_back(s == Slot::none ? nullptr : &columns.column(s));
+    for (Slot s : slots)
+      targets.push_back(s == Slot::none ? nullptr : &columns.column(s));
     for (std::size_t i = 0; i < element.count; ++i) {
       std::istringstream words;
       if (ascii) {
@@ -301,17 +315,15 @@ ParticleFrame read_ply(const std::string& path) {
         std::size_t items = 1;
         if (!property.count_type.empty()) {
           if (!read_value(property.count_type, value) || value < 0)
-            throw InputError(path + ": element '" + element.name + "' entry " +
-                             std::to_string(i) + ": bad list length for '" + property.name +
-                             "'");
+            throw InputError(path + ": element '" + element.name + "' entry " + std::to_string(i) +
+                             ": bad list length for '" + property.name + "'");
           items = static_cast<std::size_t>(value);
         }
         for (std::size_t item = 0; item < items; ++item) {
           if (!read_value(property.type, value)) {
             if (ascii)
               throw InputError(path + ": line " + std::to_string(line_number) +
-                               ": missing or malformed value for property '" + property.name +
-                               "'");
+                               ": missing or malformed value for property '" + property.name + "'");
             throw InputError(path + ": element '" + element.name + "' ends after " +
                              std::to_string(i) + " of " + std::to_string(element.count) +
                              " entries (file truncated)");
@@ -422,8 +434,10 @@ public:
           std::size_t tuples = 0;
           h >> array_name >> components >> tuples >> type;
           if (!h || !known_type(type)) fail("malformed FIELD array line");
-          if (in_point_data_ && tuples == n) read_array(array_name, type, components, columns);
-          else skip_values(type, tuples * components, array_name);
+          if (in_point_data_ && tuples == n)
+            read_array(array_name, type, components, columns);
+          else
+            skip_values(type, tuples * components, array_name);
         }
       } else if (keyword == "METADATA") {
         // Skip informational blocks up to the blank line that ends them.
@@ -491,7 +505,8 @@ private:
     if (!binary_) ++line_number_;
   }
   void skip_values(const std::string& type, std::size_t count, const std::string& section) {
-    for (std::size_t i = 0; i < count; ++i) value(type, section, i);
+    for (std::size_t i = 0; i < count; ++i)
+      value(type, section, i);
     finish_data();
   }
   void skip_cells(const std::string& keyword, std::size_t a, std::size_t b) {
@@ -514,9 +529,10 @@ private:
     const std::size_t n = in_point_data_ ? columns.n : cell_count_;
     std::vector<Slot> slots(components, Slot::none);
     if (in_point_data_) {
-      if (components == 1) slots[0] = slot_for(name);
-      else if (components == 3 && (name == "v" || name == "velocity" || name == "Velocity" ||
-                                   name == "velocities"))
+      if (components == 1)
+        slots[0] = slot_for(name);
+      else if (components == 3 &&
+               (name == "v" || name == "velocity" || name == "Velocity" || name == "velocities"))
         slots = {Slot::vx, Slot::vy, Slot::vz};
     }
     std::vector<std::vector<double>*> targets;
@@ -572,7 +588,8 @@ std::string lower_extension(const std::string& path) {
   const auto dot = path.find_last_of('.');
   if (dot == std::string::npos || path.find('/', dot) != std::string::npos) return {};
   std::string ext = path.substr(dot + 1);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   return ext;
 }
 
@@ -586,7 +603,8 @@ void write_ply(const std::string& path, const ParticleFrame& frame) {
   std::ostringstream header;
   header << "ply\nformat binary_little_endian 1.0\ncomment written by tait\n";
   header << "comment tait " << meta_pairs(frame.meta) << "\n";
-  if (!frame.meta.scene_name.empty() && frame.meta.scene_name.find_first_of(" \n") == std::string::npos)
+  if (!frame.meta.scene_name.empty() &&
+      frame.meta.scene_name.find_first_of(" \n") == std::string::npos)
     header << "comment tait scene_name " << frame.meta.scene_name << "\n";
   header << "element vertex " << n << "\n";
   header << "property float x\nproperty float y\nproperty float z\n";
@@ -598,9 +616,11 @@ void write_ply(const std::string& path, const ParticleFrame& frame) {
   const std::size_t record = 4 * (3 + (has_v ? 3 : 0) + has_rho + has_p + 1);
   bytes.reserve(bytes.size() + n * record);
   for (std::size_t i = 0; i < n; ++i) {
-    for (double c : frame.position[i]) append_raw(bytes, static_cast<float>(c), true);
+    for (double c : frame.position[i])
+      append_raw(bytes, static_cast<float>(c), true);
     if (has_v)
-      for (float c : frame.velocity[i]) append_raw(bytes, c, true);
+      for (float c : frame.velocity[i])
+        append_raw(bytes, c, true);
     if (has_rho) append_raw(bytes, frame.density[i], true);
     if (has_p) append_raw(bytes, frame.pressure[i], true);
     append_raw(bytes, frame.id[i], true);
@@ -617,7 +637,8 @@ void write_vtk(const std::string& path, const ParticleFrame& frame) {
          << "\nBINARY\nDATASET POLYDATA\nPOINTS " << n << " float\n";
   std::string bytes = header.str();
   for (std::size_t i = 0; i < n; ++i)
-    for (double c : frame.position[i]) append_raw(bytes, static_cast<float>(c), false);
+    for (double c : frame.position[i])
+      append_raw(bytes, static_cast<float>(c), false);
   bytes += "\nVERTICES " + std::to_string(n) + " " + std::to_string(2 * n) + "\n";
   for (std::size_t i = 0; i < n; ++i) {
     append_raw(bytes, std::int32_t(1), false);
@@ -627,19 +648,22 @@ void write_vtk(const std::string& path, const ParticleFrame& frame) {
   if (!frame.velocity.empty()) {
     bytes += "VECTORS v float\n";
     for (std::size_t i = 0; i < n; ++i)
-      for (float c : frame.velocity[i]) append_raw(bytes, c, false);
+      for (float c : frame.velocity[i])
+        append_raw(bytes, c, false);
     bytes += "\n";
   }
   auto scalars = [&](const char* name, const std::vector<float>& values) {
     if (values.empty()) return;
     bytes += std::string("SCALARS ") + name + " float 1\nLOOKUP_TABLE default\n";
-    for (float v : values) append_raw(bytes, v, false);
+    for (float v : values)
+      append_raw(bytes, v, false);
     bytes += "\n";
   };
   scalars("rho", frame.density);
   scalars("p", frame.pressure);
   bytes += "SCALARS id int 1\nLOOKUP_TABLE default\n";
-  for (std::int32_t v : frame.id) append_raw(bytes, v, false);
+  for (std::int32_t v : frame.id)
+    append_raw(bytes, v, false);
   bytes += "\n";
   write_bytes(path, bytes);
 }

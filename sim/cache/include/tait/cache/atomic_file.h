@@ -11,9 +11,9 @@ namespace tait {
 /// The temporary name starts with '.' and ends in ".tmp.<pid>", so it never matches an output
 /// pattern such as `frame_*.vdb`. On any exception the temporary file is removed and the
 /// exception propagates; `path` is then untouched. `before_rename` is a test hook.
-void write_atomically(const std::string& path,
-                      const std::function<void(const std::string& temporary_path)>& write,
-                      const std::function<void(const std::string& temporary_path)>& before_rename = {});
+void write_atomically(
+    const std::string& path, const std::function<void(const std::string& temporary_path)>& write,
+    const std::function<void(const std::string& temporary_path)>& before_rename = {});
 
 /// write_atomically for a text or binary string.
 void write_file_atomically(const std::string& path, const std::string& contents);

@@ -2,6 +2,7 @@
 add_library(tait_pipeline STATIC
   common.cpp
   preview.cpp
+  frames.cpp
   cmd_info.cpp
   cmd_export_particles.cpp
   cmd_simulate.cpp

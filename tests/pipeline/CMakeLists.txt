@@ -4,3 +4,5 @@ target_include_directories(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/tests/cache)
 
 tait_add_test(test_preview SOURCES test_preview.cpp LIBS tait_pipeline ZLIB::ZLIB)
 target_include_directories(test_preview PRIVATE ${PROJECT_SOURCE_DIR}/tests/cache)
+
+tait_add_test(test_batch SOURCES test_batch.cpp LIBS tait_pipeline util)

@@ -15,6 +15,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 option(TAIT_NATIVE "Compile for this CPU (-march=native): 4-6x faster pair loops, binary tied to the CPU" OFF)
 option(TAIT_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(TAIT_BUILD_BENCH "Build the Google Benchmark targets" ON)
+option(TAIT_FUZZ "Build the libFuzzer targets (needs clang; scripts/fuzz)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TaitDependencies)
@@ -29,6 +30,12 @@ target_compile_options(tait_options INTERFACE
   -Wall -Wextra
   # GCC 12 vectorises the SPH pair loops only without errno semantics for sqrt (about 10x).
   -fno-math-errno)
+if(TAIT_FUZZ)
+  # Coverage instrumentation and sanitizers on all of our own code; the fuzz targets link
+  # libFuzzer's main.
+  target_compile_options(tait_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined -g)
+  target_link_options(tait_options INTERFACE -fsanitize=address,undefined)
+endif()
 if(TAIT_NATIVE)
   target_compile_options(tait_options INTERFACE -march=native)
 endif()
@@ -44,4 +51,7 @@ if(TAIT_BUILD_TESTS)
 endif()
 if(TAIT_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(TAIT_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

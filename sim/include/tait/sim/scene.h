@@ -1,0 +1,136 @@
+// Scene files: the one place where a scene JSON document is parsed and validated
+// (docs/scene-format.md is the schema). Everything downstream trusts a Scene.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace tait::sim {
+
+using Vec3 = std::array<double, 3>;
+
+/// Effects a scene may call for. Each is composed into the solver only when listed.
+enum class Effect : unsigned {
+  gravity = 1u << 0,              ///< body force rho g
+  pressure = 1u << 1,             ///< Tait equation of state and symmetric pressure force
+  viscosity = 1u << 2,            ///< mu laplacian(v), (v_j - v_i) form
+  artificial_viscosity = 1u << 3, ///< Monaghan (1992) artificial viscosity
+  walls = 1u << 4,                ///< container box as Akinci (2012) boundary particles
+};
+
+/// A set of effects (bit mask of Effect).
+struct EffectSet {
+  unsigned bits = 0;
+  bool has(Effect e) const { return (bits & static_cast<unsigned>(e)) != 0; }
+  void add(Effect e) { bits |= static_cast<unsigned>(e); }
+  void remove(Effect e) { bits &= ~static_cast<unsigned>(e); }
+  /// Names of the effects in the set, in a fixed order (as in run.json).
+  std::vector<std::string> names() const;
+};
+
+/// The JSON name of an effect ("gravity", "pressure", ...).
+const char* effect_name(Effect e);
+/// Every effect, in the fixed order used for reports.
+const std::vector<Effect>& all_effects();
+
+/// Smoothing kernels. cubic_spline: one kernel for density, gradient and (Brookshaw) Laplacian;
+/// muller: poly6 for density, spiky for the pressure gradient, viscosity kernel for the Laplacian.
+enum class KernelFamily { cubic_spline, muller };
+
+/// Discretisation of the pressure force.
+enum class PressureForm {
+  /// f_i = -sum_j (p_i + p_j)/2 m_j/rho_j grad W_ij (lecture, Mueller et al. 2003 eq. 10)
+  average,
+  /// a_i = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad W_ij (Monaghan 1992, Becker & Teschner
+  /// 2007 eq. 6)
+  density_weighted,
+};
+
+/// Floating-point type of the hot particle arrays.
+enum class Precision { single_precision, double_precision };
+
+/// A block of fluid: an axis-aligned box or a sphere, with an initial velocity.
+struct FluidBlock {
+  enum class Shape { box, sphere } shape = Shape::box;
+  Vec3 min{}, max{};  ///< box corners, m
+  Vec3 center{};      ///< sphere centre, m
+  double radius = 0;  ///< sphere radius, m
+  Vec3 velocity{};    ///< initial velocity, m/s
+  /// True when the point lies in the block (box: half-open [min, max); sphere: closed ball).
+  bool contains(const Vec3& p) const;
+};
+
+/// Fluid material and equation of state.
+struct Material {
+  double rest_density = 1000.0; ///< rho0, kg/m^3
+  double viscosity = 0.0;       ///< dynamic viscosity mu, Pa s
+  double exponent = 7.0;        ///< Tait gamma (dimensionless)
+  /// Tait stiffness k, Pa. Always filled by parse_scene from whichever of stiffness,
+  /// speed_of_sound or density_error the scene gave.
+  double stiffness = 0.0;
+  double speed_of_sound = 0.0;  ///< c_s = sqrt(gamma k / rho0), m/s (filled by parse_scene)
+  std::string stiffness_source; ///< "stiffness", "speed_of_sound" or "density_error"
+  bool clamp_negative_pressure = true; ///< p = max(p, 0): no tensile pull at the free surface
+  double artificial_viscosity = 0.0;   ///< Monaghan alpha (dimensionless), when that effect is on
+  /// Expected largest speed, m/s, used only with density_error (eta): c_s = v_max / sqrt(eta).
+  double max_speed = 0.0;
+};
+
+/// Time stepping.
+struct TimeSettings {
+  double duration = 1.0;  ///< simulated time, s
+  double fps = 30.0;      ///< frames per second, 1/s
+  double cfl = 0.4;       ///< CFL number lambda in dt <= lambda h / (c_s + v_max)
+  double force_factor = 0.25;   ///< dt <= force_factor sqrt(h / a_max) (Monaghan 1992)
+  double viscous_factor = 0.125; ///< dt <= viscous_factor h^2 rho0 / mu (Monaghan 1992)
+  double dt_min = 1e-7;   ///< floor of the time step, s (a warning when hit)
+  double dt_max = 0.005;  ///< ceiling of the time step, s
+  /// Number of frames including frame 0 (the initial state): round(duration fps) + 1.
+  int frame_count() const;
+};
+
+/// Numerical method choices.
+struct SolverSettings {
+  KernelFamily kernel = KernelFamily::cubic_spline;
+  PressureForm pressure_form = PressureForm::density_weighted;
+  Precision precision = Precision::single_precision;
+  double support_radius = 2.0; ///< kernel support radius in particle spacings
+};
+
+/// The "reconstruction" block, read by `tait run` (validated here so a scene is checked once).
+struct ReconstructionSettings {
+  std::string kernel = "aniso"; ///< "iso" or "aniso"
+  double voxel_size = 0.5;      ///< voxel edge in particle spacings
+  std::string format = "ply";   ///< "ply", "obj", "glb" or "stl"
+};
+
+/// A validated scene.
+struct Scene {
+  std::string name;           ///< scene name (metadata, reports)
+  std::string description;    ///< free text
+  std::string source;         ///< file the scene came from ("" when parsed from text)
+  std::string hash;           ///< hex FNV-1a 64 digest of the scene file's bytes
+  Vec3 container_min{}, container_max{}; ///< container box, m
+  std::vector<FluidBlock> fluid;
+  double particle_spacing = 0.02; ///< lattice spacing, m
+  Material material;
+  Vec3 gravity{0.0, -9.81, 0.0};  ///< m/s^2
+  EffectSet effects;
+  TimeSettings time;
+  SolverSettings solver;
+  ReconstructionSettings reconstruction;
+
+  double support_radius() const { return solver.support_radius * particle_spacing; }
+};
+
+/// Reads and validates a scene file. Throws tait::InputError "FILE: path.to.field: message".
+Scene load_scene(const std::string& path);
+/// Parses and validates scene text; `file` names it in error messages.
+Scene parse_scene(const std::string& text, const std::string& file);
+
+/// Hex FNV-1a 64-bit digest of a byte string (the scene hash in cache metadata).
+std::string fnv1a_hex(const std::string& bytes);
+
+} // namespace tait::sim

@@ -1,0 +1,124 @@
+// The WCSPH solver (Becker & Teschner 2007, forces after Mueller, Charypar & Gross 2003, walls
+// after Akinci et al. 2012): one object that owns the particles of a scene and advances them.
+// The effects of the scene are composed at compile time: each step dispatches once to a pair
+// loop instantiated for exactly the active effect set, so an absent effect costs nothing.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tait/cache/frame.h"
+#include "tait/sim/scene.h"
+
+namespace tait::sim {
+
+/// Number of effects (the size of per-effect counter arrays, indexed by effect_index()).
+inline constexpr std::size_t kEffectCount = 5;
+/// Bit position of an effect, 0..kEffectCount-1, in the order of all_effects().
+std::size_t effect_index(Effect e);
+
+/// Cumulative counts of the work the solver did: the proof of what ran.
+struct WorkCounters {
+  std::uint64_t steps = 0;
+  /// Per effect: candidate pairs whose term of that effect was evaluated in the fused pair loop
+  /// (pairwise effects), or particle updates (gravity). Zero for an effect that is not composed.
+  std::array<std::uint64_t, kEffectCount> evaluations{};
+  std::uint64_t density_pairs = 0;  ///< candidate pairs of the density pass
+  std::uint64_t wall_clamps = 0;    ///< particles put back inside the container (last resort)
+  std::uint64_t dt_floor_hits = 0;  ///< steps whose dt was raised to time.dt_min
+};
+
+/// What limited the time step.
+enum class StepLimit { cfl, force, viscous, dt_max, frame, floor };
+/// Name of a StepLimit ("cfl", "force", ...).
+const char* step_limit_name(StepLimit limit);
+
+/// Steps taken by advance_to.
+struct AdvanceReport {
+  std::uint64_t steps = 0;
+  double dt_min = 0; ///< smallest step, s
+  double dt_max = 0; ///< largest step, s
+  std::array<std::uint64_t, 6> limits{}; ///< steps per StepLimit
+  std::uint64_t dt_floor_hits = 0;
+};
+
+/// Diagnostics of the current state (all sums in double).
+struct StateStats {
+  double time = 0;               ///< s
+  /// Mean over fluid particles of max(rho/rho0 - 1, 0): the compression a WCSPH solver is
+  /// judged by (free-surface particles have a kernel deficit, rho < rho0, that is no error).
+  double density_error_mean = 0;
+  double density_error_max = 0;  ///< max over fluid of rho/rho0 - 1
+  double density_ratio_min = 0;  ///< min over fluid of rho/rho0
+  double max_speed = 0;          ///< m/s
+  double kinetic_energy = 0;     ///< J
+  double potential_energy = 0;   ///< J, -m g.(x - container min)
+  std::array<double, 3> momentum{}; ///< kg m/s
+  std::size_t escaped = 0;       ///< fluid particles outside the container box
+};
+
+/// The solver. Not copyable; movable.
+class Solver {
+public:
+  /// Samples the scene's fluid blocks and walls, chooses the particle mass so an interior
+  /// particle starts exactly at rest density, and evaluates the first forces.
+  explicit Solver(const Scene& scene);
+  ~Solver();
+  Solver(Solver&&) noexcept;
+  Solver& operator=(Solver&&) noexcept;
+
+  /// Advances exactly to `time` (s) with adaptive steps; the last step lands on it.
+  /// Throws RunError naming the step, the particle id and the quantity if a value turns
+  /// NaN or infinite (the state is then not to be written).
+  AdvanceReport advance_to(double time);
+  /// One adaptive step of at most max_dt (s); returns the step taken.
+  double step(double max_dt);
+
+  double time() const;
+  std::uint64_t steps() const;
+  const WorkCounters& counters() const;
+  StateStats stats() const;
+
+  std::size_t fluid_count() const;
+  std::size_t boundary_count() const;
+  double particle_mass() const;     ///< kg
+  double support_radius() const;    ///< m
+  double speed_of_sound() const;    ///< m/s (0 without pressure)
+  const Scene& scene() const;
+  /// Heap bytes held by particle arrays, grids and scratch.
+  std::size_t memory_bytes() const;
+  /// "cubic_spline" or "muller" (poly6/spiky/viscosity).
+  std::string kernel_name() const;
+
+  /// Fills a cache frame (ordered by id, world positions) with metadata for frame `index`.
+  void fill_frame(cache::ParticleFrame& frame, int index) const;
+
+  /// State ordered by particle id, world coordinates, in double (for tests and reports).
+  std::vector<Vec3> positions() const;
+  std::vector<Vec3> velocities() const;
+  std::vector<Vec3> accelerations() const; ///< of the last force evaluation, m/s^2
+  std::vector<double> densities() const;
+  std::vector<double> pressures() const;
+  /// Boundary particle positions (world) and Akinci volumes V_b = 1/sum W (m^3).
+  std::vector<Vec3> boundary_positions() const;
+  std::vector<double> boundary_volumes() const;
+
+  /// Replaces the fluid particles (world positions, velocities; ids 0..n-1) and re-evaluates the
+  /// forces. For tests and hand-built cases.
+  void set_particles(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities);
+
+  /// Receives warnings (dt floor hits); default prints nothing.
+  void set_warning_handler(std::function<void(const std::string&)> handler);
+
+  /// Implementation interface (one per precision, defined in the sources).
+  class Impl;
+
+private:
+  std::unique_ptr<Impl> impl_;
+};
+
+} // namespace tait::sim

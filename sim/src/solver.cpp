@@ -1,0 +1,198 @@
+// The Solver facade, the initial sampling of a scene, and names.
+#include <cmath>
+#include <string>
+
+#include "tait/errors.h"
+
+#include "solver_impl.h"
+
+namespace tait::sim {
+
+std::size_t effect_index(Effect e) {
+  unsigned bits = static_cast<unsigned>(e);
+  std::size_t index = 0;
+  while (bits > 1) bits >>= 1, ++index;
+  return index;
+}
+
+const char* step_limit_name(StepLimit limit) {
+  switch (limit) {
+  case StepLimit::cfl: return "cfl";
+  case StepLimit::force: return "force";
+  case StepLimit::viscous: return "viscous";
+  case StepLimit::dt_max: return "dt_max";
+  case StepLimit::frame: return "frame";
+  case StepLimit::floor: return "floor";
+  }
+  return "?";
+}
+
+namespace {
+
+// Bisection steps for the wall gap: 60 halvings of [s/2, H] reach double round-off.
+constexpr int kGapBisections = 60;
+
+template <class K> double wall_gap_for(const K& kernels, double s, double H) {
+  const int reach = static_cast<int>(std::ceil(H / s)) + 1;
+  auto w = [&](double r2) { return kernels.density(r2, std::sqrt(r2)); };
+  double full = 0, half = 0, plane = 0;
+  for (int i = -reach; i <= reach; ++i)
+    for (int j = -reach; j <= reach; ++j) {
+      plane += w(s * s * (i * i + j * j));
+      for (int k = -reach; k <= reach; ++k) {
+        const double v = w(s * s * (i * i + j * j + k * k));
+        full += v;
+        if (k >= 0) half += v;
+      }
+    }
+  // rho/rho0 of a first-layer particle = half/full + V_b sum_plane W(x_i - x_b),
+  // V_b = 1/plane (Akinci et al. 2012 eq. 4 for a flat layer); find the gap d where it is 1.
+  auto excess = [&](double d) {
+    double sum = 0;
+    for (int i = -reach; i <= reach; ++i)
+      for (int j = -reach; j <= reach; ++j)
+        sum += w(s * s * ((i + 0.5) * (i + 0.5) + (j + 0.5) * (j + 0.5)) + d * d);
+    return sum / plane - (1.0 - half / full);
+  };
+  double lo = 0.5 * s, hi = H;
+  if (excess(hi) > 0) return hi;
+  if (excess(lo) < 0) return lo;
+  for (int it = 0; it < kGapBisections; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (excess(mid) > 0 ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+} // namespace
+
+double wall_gap(const Scene& scene) {
+  const double s = scene.particle_spacing, H = scene.support_radius();
+  if (scene.solver.kernel == KernelFamily::muller) return wall_gap_for(MullerSet<double>(H), s, H);
+  return wall_gap_for(CubicSplineSet<double>(H), s, H);
+}
+
+InitialState sample_scene(const Scene& scene) {
+  InitialState state;
+  const double s = scene.particle_spacing;
+  const Vec3 origin = local_origin(scene);
+  const bool walls = scene.effects.has(Effect::walls);
+  // Walls: one layer of boundary particles (Akinci et al. 2012) exactly on the container faces,
+  // and the fluid lattice starting `gap` inside them, where gap is chosen so that a particle of
+  // the first fluid layer at a flat wall starts exactly at rest density: the layer's
+  // contribution sum_b psi_b W equals the missing half-space of fluid (gap = 1.10 s for the
+  // cubic spline with H = 2s). At gap s/2 that particle would start at 1.55 rho0, at gap s at
+  // 1.064 rho0 -- a pressure of 0.5 k that blows surface particles off the walls. Without
+  // walls the lattice starts s/2 inside the container.
+  const double gap = walls ? wall_gap(scene) : 0.5 * s;
+  // Lattice points closer than this to a face are dropped (round-off margin on the far side).
+  const double far_margin = gap - 1e-9 * s;
+  std::array<int, 3> count{};
+  std::array<double, 3> extent{};
+  for (int a = 0; a < 3; ++a) {
+    extent[a] = scene.container_max[a] - scene.container_min[a];
+    count[a] = std::max(0, static_cast<int>(std::floor((extent[a] - 2 * far_margin) / s)) + 1);
+  }
+  // Index range of the lattice points that may lie in a block (union of block bounds).
+  std::array<int, 3> lo{count}, hi{0, 0, 0};
+  for (const FluidBlock& b : scene.fluid) {
+    for (int a = 0; a < 3; ++a) {
+      const double bmin = b.shape == FluidBlock::Shape::box ? b.min[a] : b.center[a] - b.radius;
+      const double bmax = b.shape == FluidBlock::Shape::box ? b.max[a] : b.center[a] + b.radius;
+      lo[a] = std::min(lo[a], std::max(0, static_cast<int>(std::floor((bmin - origin[a] - gap) / s - 1))));
+      hi[a] = std::max(hi[a], std::min(count[a], static_cast<int>(std::ceil((bmax - origin[a] - gap) / s + 1))));
+    }
+  }
+  for (int k = lo[2]; k < hi[2]; ++k)
+    for (int j = lo[1]; j < hi[1]; ++j)
+      for (int i = lo[0]; i < hi[0]; ++i) {
+        const Vec3 local{gap + i * s, gap + j * s, gap + k * s};
+        bool inside = true;
+        for (int a = 0; a < 3; ++a)
+          inside = inside && local[a] <= extent[a] - far_margin;
+        if (!inside) continue;
+        const Vec3 world{origin[0] + local[0], origin[1] + local[1], origin[2] + local[2]};
+        for (const FluidBlock& b : scene.fluid) {
+          if (b.contains(world)) {
+            state.positions.push_back(local);
+            state.velocities.push_back(b.velocity);
+            break;
+          }
+        }
+      }
+
+  if (state.positions.empty())
+    throw InputError((scene.source.empty() ? std::string("scene") : scene.source) +
+                     ": fluid: the blocks contain no point of the particle lattice (spacing " +
+                     std::to_string(s) + " m, starting " + std::to_string(gap) +
+                     " m inside the walls); make them larger or the spacing smaller");
+
+  for (int a = 0; a < 3; ++a) state.extent[a] = extent[a];
+  if (walls) {
+    // The max faces snap inward onto the lattice: each lies `gap` beyond the last lattice layer
+    // (moving by less than one spacing), so a fluid that fills the container up to a max face
+    // also starts at rest density there (left at the container face, the remainder of
+    // extent/s would open a gap of up to 2.1 s: -15% density at the face, -39% at corners).
+    for (int a = 0; a < 3; ++a)
+      state.extent[a] = std::min(extent[a], 2 * gap + (count[a] - 1) * s);
+    // The walled box's lattice with spacing extent/round(extent/s) ~ s on each axis, keeping
+    // the points on its surface (edges and corners once each).
+    std::array<int, 3> n{};
+    std::array<double, 3> step{};
+    for (int a = 0; a < 3; ++a) {
+      n[a] = std::max(1, static_cast<int>(std::lround(state.extent[a] / s)));
+      step[a] = state.extent[a] / n[a];
+    }
+    for (int k = 0; k <= n[2]; ++k)
+      for (int j = 0; j <= n[1]; ++j)
+        for (int i = 0; i <= n[0]; ++i) {
+          const bool surface =
+              i == 0 || j == 0 || k == 0 || i == n[0] || j == n[1] || k == n[2];
+          if (surface) state.boundary.push_back({i * step[0], j * step[1], k * step[2]});
+        }
+  }
+  return state;
+}
+
+Solver::Solver(const Scene& scene) {
+  InitialState state = sample_scene(scene);
+  impl_ = scene.solver.precision == Precision::double_precision
+              ? make_solver_double(scene, std::move(state))
+              : make_solver_float(scene, std::move(state));
+}
+Solver::~Solver() = default;
+Solver::Solver(Solver&&) noexcept = default;
+Solver& Solver::operator=(Solver&&) noexcept = default;
+
+AdvanceReport Solver::advance_to(double time) { return impl_->advance_to(time); }
+double Solver::step(double max_dt) { return impl_->step(max_dt); }
+double Solver::time() const { return impl_->time(); }
+std::uint64_t Solver::steps() const { return impl_->steps(); }
+const WorkCounters& Solver::counters() const { return impl_->counters(); }
+StateStats Solver::stats() const { return impl_->stats(); }
+std::size_t Solver::fluid_count() const { return impl_->fluid_count(); }
+std::size_t Solver::boundary_count() const { return impl_->boundary_count(); }
+double Solver::particle_mass() const { return impl_->particle_mass(); }
+double Solver::support_radius() const { return impl_->support_radius(); }
+double Solver::speed_of_sound() const { return impl_->speed_of_sound(); }
+const Scene& Solver::scene() const { return impl_->scene(); }
+std::size_t Solver::memory_bytes() const { return impl_->memory_bytes(); }
+std::string Solver::kernel_name() const { return impl_->kernel_name(); }
+void Solver::fill_frame(cache::ParticleFrame& frame, int index) const {
+  impl_->fill_frame(frame, index);
+}
+std::vector<Vec3> Solver::positions() const { return impl_->positions(); }
+std::vector<Vec3> Solver::velocities() const { return impl_->velocities(); }
+std::vector<Vec3> Solver::accelerations() const { return impl_->accelerations(); }
+std::vector<double> Solver::densities() const { return impl_->densities(); }
+std::vector<double> Solver::pressures() const { return impl_->pressures(); }
+std::vector<Vec3> Solver::boundary_positions() const { return impl_->boundary_positions(); }
+std::vector<double> Solver::boundary_volumes() const { return impl_->boundary_volumes(); }
+void Solver::set_particles(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities) {
+  impl_->set_particles(positions, velocities);
+}
+void Solver::set_warning_handler(std::function<void(const std::string&)> handler) {
+  impl_->set_warning_handler(std::move(handler));
+}
+
+} // namespace tait::sim

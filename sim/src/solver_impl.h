@@ -1,0 +1,877 @@
+// The solver core, templated on the floating-point type of the hot arrays (instantiated for
+// float in solver_float.cpp and double in solver_double.cpp).
+//
+// One step (kick-drift-kick leapfrog, e.g. Monaghan 2005 sec. 9 / Verlet):
+//   v += a dt/2; x += v dt;      (kick, drift; walls clamp as a last resort)
+//   sort by cell;                 (stable counting sort, every step)
+//   density pass;                 (rho, Tait pressure)
+//   force pass;                   (all active pairwise effects fused, one neighbour pass)
+//   v += a dt/2                   (kick; max speed, max acceleration, finite check)
+// Positions are stored relative to the container's min corner (the local origin, kept in
+// double), so float positions keep ~1e-7 of the container size wherever the scene sits.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include "tait/errors.h"
+#include "tait/sim/column.h"
+#include "tait/sim/grid.h"
+#include "tait/sim/kernels.h"
+#include "tait/sim/solver.h"
+
+namespace tait::sim {
+
+/// Particles handed to the core: local coordinates (world - origin), in double.
+struct InitialState {
+  std::vector<Vec3> positions;
+  std::vector<Vec3> velocities;
+  std::vector<Vec3> boundary;
+  /// Extent of the walled box (m, from the container's min corner): the container's, with the
+  /// max faces snapped inward (by less than one spacing) onto the fluid lattice.
+  Vec3 extent{};
+};
+
+/// Local origin of a scene: the container's min corner.
+inline Vec3 local_origin(const Scene& s) { return s.container_min; }
+
+/// Fluid lattice (spacing s, first point s/2 inside the container's min corner) clipped to the
+/// fluid blocks, and the container walls sampled evenly (spacing <= s, corners included).
+InitialState sample_scene(const Scene& scene);
+/// Distance (m) between a flat wall's boundary layer and the first fluid layer at which that
+/// layer starts at rest density (see sample_scene).
+double wall_gap(const Scene& scene);
+
+/// Solver interface the facade forwards to.
+class Solver::Impl {
+public:
+  virtual ~Impl() = default;
+  virtual AdvanceReport advance_to(double time) = 0;
+  virtual double step(double max_dt) = 0;
+  virtual double time() const = 0;
+  virtual std::uint64_t steps() const = 0;
+  virtual const WorkCounters& counters() const = 0;
+  virtual StateStats stats() const = 0;
+  virtual std::size_t fluid_count() const = 0;
+  virtual std::size_t boundary_count() const = 0;
+  virtual double particle_mass() const = 0;
+  virtual double support_radius() const = 0;
+  virtual double speed_of_sound() const = 0;
+  virtual const Scene& scene() const = 0;
+  virtual std::size_t memory_bytes() const = 0;
+  virtual std::string kernel_name() const = 0;
+  virtual void fill_frame(cache::ParticleFrame& frame, int index) const = 0;
+  virtual std::vector<Vec3> positions() const = 0;
+  virtual std::vector<Vec3> velocities() const = 0;
+  virtual std::vector<Vec3> accelerations() const = 0;
+  virtual std::vector<double> densities() const = 0;
+  virtual std::vector<double> pressures() const = 0;
+  virtual std::vector<Vec3> boundary_positions() const = 0;
+  virtual std::vector<double> boundary_volumes() const = 0;
+  virtual void set_particles(const std::vector<Vec3>& positions,
+                             const std::vector<Vec3>& velocities) = 0;
+  virtual void set_warning_handler(std::function<void(const std::string&)> handler) = 0;
+};
+
+std::unique_ptr<Solver::Impl> make_solver_float(const Scene& scene, InitialState state);
+std::unique_ptr<Solver::Impl> make_solver_double(const Scene& scene, InitialState state);
+
+// Bits of the pairwise effect set a force pass is instantiated for.
+inline constexpr unsigned kPressureBit = 1u;
+inline constexpr unsigned kViscosityBit = 2u;
+inline constexpr unsigned kArtificialBit = 4u;
+inline constexpr unsigned kWallsBit = 8u;
+inline constexpr unsigned kPairMasks = 16u;
+
+// Particles per TBB task in the particle loops: large enough to amortise scheduling, small
+// enough (~40 tasks at 16k particles) to balance two to a few dozen threads.
+inline constexpr std::size_t kGrain = 256;
+// Fixed block size of the deterministic reductions (the split tree depends only on n).
+inline constexpr std::size_t kReduceGrain = 2048;
+// Grid cells allowed per particle before cells grow beyond the support radius: the cell tables
+// then stay within 2 * 4 bytes * kCellsPerParticle per particle however large the container.
+inline constexpr std::size_t kCellsPerParticle = 4;
+inline constexpr std::size_t kMinCells = 1u << 16;
+
+template <typename Real> class SolverCore final : public Solver::Impl {
+public:
+  SolverCore(const Scene& scene, InitialState state)
+      : scene_(scene), origin_(local_origin(scene)), cubic_(Real(scene.support_radius())),
+        muller_(Real(scene.support_radius())) {
+    const Material& m = scene_.material;
+    H_ = scene_.support_radius();
+    h_ = 0.5 * H_;
+    rho0_ = m.rest_density;
+    k_ = m.stiffness;
+    gamma_ = m.exponent;
+    gamma_int_ = std::abs(gamma_ - std::round(gamma_)) < 1e-12;
+    mu_ = m.viscosity;
+    alpha_ = m.artificial_viscosity;
+    c_ = scene_.effects.has(Effect::pressure) ? m.speed_of_sound : 0.0;
+    for (int a = 0; a < 3; ++a) extent_[a] = state.extent[a];
+    pair_mask_ = (scene_.effects.has(Effect::pressure) ? kPressureBit : 0u) |
+                 (scene_.effects.has(Effect::viscosity) ? kViscosityBit : 0u) |
+                 (scene_.effects.has(Effect::artificial_viscosity) ? kArtificialBit : 0u) |
+                 (scene_.effects.has(Effect::walls) ? kWallsBit : 0u);
+    gravity_on_ = scene_.effects.has(Effect::gravity);
+    for (int a = 0; a < 3; ++a) g_[a] = gravity_on_ ? Real(scene_.gravity[a]) : Real(0);
+
+    // Initial mass: an interior particle of the lattice has density exactly rho0 (Akinci et al.
+    // 2012 and Ihmsen et al. 2014 choose m = rho0 V; here V = 1 / sum_lattice W, the lattice
+    // sum of the density kernel, so the summation density of the initial lattice is rho0).
+    const double s = scene_.particle_spacing;
+    const int reach = static_cast<int>(std::ceil(H_ / s));
+    double sum = 0;
+    for (int i = -reach; i <= reach; ++i)
+      for (int j = -reach; j <= reach; ++j)
+        for (int k = -reach; k <= reach; ++k) {
+          const double r2 = s * s * (i * i + j * j + k * k);
+          sum += density_kernel_value(r2);
+        }
+    mass_ = rho0_ / sum;
+
+    if (scene_.effects.has(Effect::walls)) setup_boundary(state.boundary);
+    load_fluid(state.positions, state.velocities);
+  }
+
+  // ---------------------------------------------------------------------------------------
+  AdvanceReport advance_to(double target) override {
+    AdvanceReport report;
+    report.dt_min = std::numeric_limits<double>::infinity();
+    bool warned = false;
+    while (time_ < target) {
+      const double remaining = target - time_;
+      StepLimit limit;
+      double dt = choose_dt(limit);
+      if (limit == StepLimit::floor) {
+        ++report.dt_floor_hits;
+        if (!warned && warning_) {
+          std::ostringstream msg;
+          msg << "time step at its floor time.dt_min = " << scene_.time.dt_min << " s at t = "
+              << time_ << " s (step " << steps_
+              << "); the scene is too stiff or the fluid is blowing up";
+          warning_(msg.str());
+        }
+        warned = true;
+      }
+      bool land = false;
+      if (dt >= remaining) {
+        dt = remaining;
+        land = true;
+        limit = StepLimit::frame;
+      } else if (dt > 0.5 * remaining) {
+        // Two near-equal steps instead of a full one and a sliver.
+        dt = 0.5 * remaining;
+        limit = StepLimit::frame;
+      }
+      do_step(dt);
+      time_ = land ? target : time_ + dt;
+      ++report.steps;
+      ++report.limits[static_cast<std::size_t>(limit)];
+      report.dt_min = std::min(report.dt_min, dt);
+      report.dt_max = std::max(report.dt_max, dt);
+    }
+    if (report.steps == 0) report.dt_min = 0;
+    return report;
+  }
+
+  double step(double max_dt) override {
+    StepLimit limit;
+    const double dt = std::min(choose_dt(limit), max_dt);
+    do_step(dt);
+    time_ += dt;
+    return dt;
+  }
+
+  double time() const override { return time_; }
+  std::uint64_t steps() const override { return steps_; }
+  const WorkCounters& counters() const override { return counters_; }
+  std::size_t fluid_count() const override { return n_; }
+  std::size_t boundary_count() const override { return nb_; }
+  double particle_mass() const override { return mass_; }
+  double support_radius() const override { return H_; }
+  double speed_of_sound() const override { return c_; }
+  const Scene& scene() const override { return scene_; }
+  std::string kernel_name() const override {
+    return scene_.solver.kernel == KernelFamily::muller ? "muller" : "cubic_spline";
+  }
+  void set_warning_handler(std::function<void(const std::string&)> handler) override {
+    warning_ = std::move(handler);
+  }
+
+  std::size_t memory_bytes() const override {
+    std::size_t bytes = 0;
+    for (const Column<Real>* c : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &rho_, &pterm_,
+                                  &inv_rho_, &scratch_, &bx_, &by_, &bz_, &bpsi_})
+      bytes += c->bytes();
+    bytes += id_.bytes() + iscratch_.bytes() + keys_.bytes() + order_.bytes();
+    bytes += grid_.bytes() + bgrid_.bytes();
+    return bytes;
+  }
+
+  StateStats stats() const override {
+    struct Acc {
+      double compression = 0, max_error = -std::numeric_limits<double>::infinity();
+      double min_ratio = std::numeric_limits<double>::infinity();
+      double v2max = 0, ke = 0, pe = 0, px = 0, py = 0, pz = 0;
+      std::size_t escaped = 0;
+    };
+    const double inv_rho0 = 1.0 / rho0_;
+    const Vec3 g = scene_.gravity;
+    const bool gravity = gravity_on_;
+    const Acc total = tbb::parallel_deterministic_reduce(
+        tbb::blocked_range<std::size_t>(0, n_, kReduceGrain), Acc{},
+        [&](const tbb::blocked_range<std::size_t>& r, Acc a) {
+          for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            const double ratio = double(rho_[i]) * inv_rho0;
+            a.compression += std::max(ratio - 1.0, 0.0);
+            a.max_error = std::max(a.max_error, ratio - 1.0);
+            a.min_ratio = std::min(a.min_ratio, ratio);
+            const double vx = vx_[i], vy = vy_[i], vz = vz_[i];
+            const double v2 = vx * vx + vy * vy + vz * vz;
+            a.v2max = std::max(a.v2max, v2);
+            a.ke += v2;
+            a.px += vx, a.py += vy, a.pz += vz;
+            if (gravity) a.pe -= g[0] * double(x_[i]) + g[1] * double(y_[i]) + g[2] * double(z_[i]);
+            if (outside(i)) ++a.escaped;
+          }
+          return a;
+        },
+        [](Acc a, const Acc& b) {
+          a.compression += b.compression;
+          a.max_error = std::max(a.max_error, b.max_error);
+          a.min_ratio = std::min(a.min_ratio, b.min_ratio);
+          a.v2max = std::max(a.v2max, b.v2max);
+          a.ke += b.ke, a.pe += b.pe;
+          a.px += b.px, a.py += b.py, a.pz += b.pz;
+          a.escaped += b.escaped;
+          return a;
+        });
+    StateStats s;
+    s.time = time_;
+    if (n_ > 0) {
+      s.density_error_mean = total.compression / double(n_);
+      s.density_error_max = total.max_error;
+      s.density_ratio_min = total.min_ratio;
+    }
+    s.max_speed = std::sqrt(total.v2max);
+    s.kinetic_energy = 0.5 * mass_ * total.ke;
+    s.potential_energy = mass_ * total.pe;
+    s.momentum = {mass_ * total.px, mass_ * total.py, mass_ * total.pz};
+    s.escaped = total.escaped;
+    return s;
+  }
+
+  void fill_frame(cache::ParticleFrame& frame, int index) const override {
+    frame.resize(n_);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, kGrain * 4),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                          const std::size_t k = static_cast<std::size_t>(id_[i]);
+                          frame.position[k] = {origin_[0] + double(x_[i]),
+                                               origin_[1] + double(y_[i]),
+                                               origin_[2] + double(z_[i])};
+                          frame.velocity[k] = {float(vx_[i]), float(vy_[i]), float(vz_[i])};
+                          frame.density[k] = float(rho_[i]);
+                          frame.pressure[k] = float(pressure_of(i));
+                          frame.id[k] = id_[i];
+                        }
+                      });
+    cache::FrameMetadata& m = frame.meta;
+    m.frame = index;
+    m.time = time_;
+    m.particle_mass = mass_;
+    m.rest_density = rho0_;
+    m.particle_spacing = scene_.particle_spacing;
+    m.support_radius = H_;
+    m.kernel = kernel_name();
+    m.scene_name = scene_.name;
+    m.scene_hash = scene_.hash;
+  }
+
+  std::vector<Vec3> positions() const override {
+    return by_id3([&](std::size_t i) {
+      return Vec3{origin_[0] + double(x_[i]), origin_[1] + double(y_[i]),
+                  origin_[2] + double(z_[i])};
+    });
+  }
+  std::vector<Vec3> velocities() const override {
+    return by_id3([&](std::size_t i) { return Vec3{double(vx_[i]), double(vy_[i]), double(vz_[i])}; });
+  }
+  std::vector<Vec3> accelerations() const override {
+    return by_id3([&](std::size_t i) { return Vec3{double(ax_[i]), double(ay_[i]), double(az_[i])}; });
+  }
+  std::vector<double> densities() const override {
+    std::vector<double> out(n_);
+    for (std::size_t i = 0; i < n_; ++i) out[id_[i]] = rho_[i];
+    return out;
+  }
+  std::vector<double> pressures() const override {
+    std::vector<double> out(n_);
+    for (std::size_t i = 0; i < n_; ++i) out[id_[i]] = pressure_of(i);
+    return out;
+  }
+  std::vector<Vec3> boundary_positions() const override {
+    std::vector<Vec3> out(nb_);
+    for (std::size_t b = 0; b < nb_; ++b)
+      out[b] = {origin_[0] + double(bx_[b]), origin_[1] + double(by_[b]), origin_[2] + double(bz_[b])};
+    return out;
+  }
+  std::vector<double> boundary_volumes() const override {
+    std::vector<double> out(nb_);
+    for (std::size_t b = 0; b < nb_; ++b) out[b] = double(bpsi_[b]) / rho0_;
+    return out;
+  }
+
+  void set_particles(const std::vector<Vec3>& positions,
+                     const std::vector<Vec3>& velocities) override {
+    std::vector<Vec3> local(positions.size());
+    for (std::size_t i = 0; i < positions.size(); ++i)
+      for (int a = 0; a < 3; ++a) local[i][a] = positions[i][a] - origin_[a];
+    load_fluid(local, velocities);
+  }
+
+private:
+  // ---------------------------------------------------------------------------------------
+  // Setup
+  double density_kernel_value(double r2) const {
+    return scene_.solver.kernel == KernelFamily::muller
+               ? double(muller_.density(Real(r2), std::sqrt(Real(r2))))
+               : double(cubic_.density(Real(r2), std::sqrt(Real(r2))));
+  }
+
+  std::array<Real, 3> grid_lower() const {
+    return {Real(-2 * H_), Real(-2 * H_), Real(-2 * H_)};
+  }
+  std::array<Real, 3> grid_upper() const {
+    return {Real(extent_[0] + 2 * H_), Real(extent_[1] + 2 * H_), Real(extent_[2] + 2 * H_)};
+  }
+
+  void setup_boundary(const std::vector<Vec3>& boundary) {
+    nb_ = boundary.size();
+    bx_.allocate(nb_, 20);
+    by_.allocate(nb_, 21);
+    bz_.allocate(nb_, 22);
+    bpsi_.allocate(nb_, 23);
+    bgrid_ = NeighbourGrid<Real>(grid_lower(), grid_upper(), Real(H_),
+                                 std::max(kMinCells, kCellsPerParticle * nb_));
+    std::vector<std::uint32_t> keys(nb_), order(nb_);
+    for (std::size_t b = 0; b < nb_; ++b)
+      keys[b] = bgrid_.key_of(Real(boundary[b][0]), Real(boundary[b][1]), Real(boundary[b][2]));
+    bgrid_.sort(keys.data(), nb_, order.data());
+    for (std::size_t b = 0; b < nb_; ++b) {
+      bx_[b] = Real(boundary[order[b]][0]);
+      by_[b] = Real(boundary[order[b]][1]);
+      bz_[b] = Real(boundary[order[b]][2]);
+    }
+    bgrid_.attach(bx_.data(), by_.data(), bz_.data(), Real(H_));
+    // Akinci et al. 2012, eq. 4 and 5: V_b = 1 / sum_k W_bk over boundary neighbours,
+    // psi_b = rho0 V_b (the boundary particle's contribution to a fluid density).
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nb_, kGrain),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t b = r.begin(); b != r.end(); ++b) {
+                          double sum = 0;
+                          bgrid_.for_each_neighbour(b, [&](std::size_t, Real r2) {
+                            sum += density_kernel_value(double(r2));
+                          });
+                          bpsi_[b] = Real(rho0_ / sum);
+                        }
+                      });
+  }
+
+  void load_fluid(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities) {
+    n_ = positions.size();
+    unsigned stagger = 0;
+    for (Column<Real>* c : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &rho_, &pterm_,
+                            &inv_rho_, &scratch_})
+      c->allocate(n_, stagger++);
+    id_.allocate(n_, stagger++);
+    iscratch_.allocate(n_, stagger++);
+    keys_.allocate(n_, stagger++);
+    order_.allocate(n_, stagger++);
+    for (std::size_t i = 0; i < n_; ++i) {
+      x_[i] = Real(positions[i][0]);
+      y_[i] = Real(positions[i][1]);
+      z_[i] = Real(positions[i][2]);
+      const Vec3 v = i < velocities.size() ? velocities[i] : Vec3{0, 0, 0};
+      vx_[i] = Real(v[0]);
+      vy_[i] = Real(v[1]);
+      vz_[i] = Real(v[2]);
+      id_[i] = static_cast<std::int32_t>(i);
+    }
+    grid_ = NeighbourGrid<Real>(grid_lower(), grid_upper(), Real(H_),
+                                std::max(kMinCells, kCellsPerParticle * n_));
+    sort_particles();
+    evaluate_forces();
+    const Extremes e = reduce_extremes();
+    v2max_ = e.v2max;
+    a2max_ = e.a2max;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Step
+  double choose_dt(StepLimit& limit) const {
+    const TimeSettings& t = scene_.time;
+    double dt = t.dt_max;
+    limit = StepLimit::dt_max;
+    auto consider = [&](double candidate, StepLimit why) {
+      if (candidate < dt) dt = candidate, limit = why;
+    };
+    const double vmax = std::sqrt(v2max_), amax = std::sqrt(a2max_);
+    // CFL condition (Monaghan 1992 eq. 4.12 / Becker & Teschner 2007 eq. 8):
+    // dt <= lambda h / (c_s + v_max); with artificial viscosity, Monaghan 1992's
+    // dt <= lambda h / (c_s (1 + 0.6 alpha)) (beta = 0).
+    const double c = c_ * (1.0 + ((pair_mask_ & kArtificialBit) ? 0.6 * alpha_ : 0.0));
+    if (c + vmax > 0) consider(t.cfl * h_ / (c + vmax), StepLimit::cfl);
+    // Force criterion (Monaghan 1992 eq. 4.11): dt <= 0.25 sqrt(h / a_max).
+    if (amax > 0) consider(t.force_factor * std::sqrt(h_ / amax), StepLimit::force);
+    // Viscous limit (Monaghan 1992, Morris et al. 1997 eq. 23): dt <= 0.125 h^2 / nu.
+    if (pair_mask_ & kViscosityBit) consider(t.viscous_factor * h_ * h_ * rho0_ / mu_, StepLimit::viscous);
+    if (dt < t.dt_min) dt = t.dt_min, limit = StepLimit::floor;
+    return dt;
+  }
+
+  void do_step(double dt_double) {
+    const Real dt = Real(dt_double), half = Real(0.5) * dt;
+    const bool walls = (pair_mask_ & kWallsBit) != 0;
+    const Real ex = Real(extent_[0]), ey = Real(extent_[1]), ez = Real(extent_[2]);
+    std::atomic<std::uint64_t> clamps{0};
+    // Kick and drift.
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, kGrain * 4),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        std::uint64_t local = 0;
+                        Real* __restrict X = x_.data();
+                        Real* __restrict Y = y_.data();
+                        Real* __restrict Z = z_.data();
+                        Real* __restrict VX = vx_.data();
+                        Real* __restrict VY = vy_.data();
+                        Real* __restrict VZ = vz_.data();
+                        const Real* __restrict AX = ax_.data();
+                        const Real* __restrict AY = ay_.data();
+                        const Real* __restrict AZ = az_.data();
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                          VX[i] += half * AX[i];
+                          VY[i] += half * AY[i];
+                          VZ[i] += half * AZ[i];
+                          X[i] += dt * VX[i];
+                          Y[i] += dt * VY[i];
+                          Z[i] += dt * VZ[i];
+                        }
+                        if (walls) {
+                          for (std::size_t i = r.begin(); i != r.end(); ++i)
+                            local += clamp_axis(X[i], VX[i], ex) + clamp_axis(Y[i], VY[i], ey) +
+                                     clamp_axis(Z[i], VZ[i], ez);
+                        }
+                        if (local) clamps += local;
+                      });
+    counters_.wall_clamps += clamps.load();
+    sort_particles();
+    evaluate_forces();
+    // Final kick.
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, kGrain * 4),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                          vx_[i] += half * ax_[i];
+                          vy_[i] += half * ay_[i];
+                          vz_[i] += half * az_[i];
+                        }
+                      });
+    ++steps_;
+    ++counters_.steps;
+    const Extremes e = reduce_extremes();
+    if (e.bad) report_non_finite();
+    v2max_ = e.v2max;
+    a2max_ = e.a2max;
+  }
+
+  // Last line of defence for "no particle passes a wall": a particle the boundary forces did
+  // not stop is put back on the wall plane with its outward velocity removed, and counted
+  // (run.json wall_clamps). Akinci boundaries make this rare; it is never silent.
+  static unsigned clamp_axis(Real& x, Real& v, Real extent) {
+    if (x < Real(0)) {
+      x = Real(0);
+      if (v < Real(0)) v = Real(0);
+      return 1;
+    }
+    if (x > extent) {
+      x = extent;
+      if (v > Real(0)) v = Real(0);
+      return 1;
+    }
+    return 0;
+  }
+
+  bool outside(std::size_t i) const {
+    return x_[i] < Real(0) || y_[i] < Real(0) || z_[i] < Real(0) || x_[i] > Real(extent_[0]) ||
+           y_[i] > Real(extent_[1]) || z_[i] > Real(extent_[2]);
+  }
+
+  struct Extremes {
+    double v2max = 0, a2max = 0;
+    bool bad = false;
+  };
+  Extremes reduce_extremes() const {
+    return tbb::parallel_deterministic_reduce(
+        tbb::blocked_range<std::size_t>(0, n_, kReduceGrain), Extremes{},
+        [&](const tbb::blocked_range<std::size_t>& r, Extremes e) {
+          Real v2 = 0, a2 = 0, sum = 0;
+          for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            v2 = std::max(v2, vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i]);
+            a2 = std::max(a2, ax_[i] * ax_[i] + ay_[i] * ay_[i] + az_[i] * az_[i]);
+            // Any NaN or infinity makes the sum non-finite.
+            sum += (x_[i] + y_[i] + z_[i]) * Real(0) + rho_[i] * Real(0) + pterm_[i] * Real(0) +
+                   (ax_[i] + ay_[i] + az_[i] + vx_[i] + vy_[i] + vz_[i]) * Real(0);
+          }
+          e.v2max = std::max(e.v2max, double(v2));
+          e.a2max = std::max(e.a2max, double(a2));
+          e.bad = e.bad || !std::isfinite(sum);
+          return e;
+        },
+        [](Extremes a, const Extremes& b) {
+          a.v2max = std::max(a.v2max, b.v2max);
+          a.a2max = std::max(a.a2max, b.a2max);
+          a.bad = a.bad || b.bad;
+          return a;
+        });
+  }
+
+  [[noreturn]] void report_non_finite() const {
+    // The particle with the smallest id and the first quantity at fault.
+    std::size_t worst = n_;
+    const char* quantity = "";
+    auto check = [](Real v) { return !std::isfinite(v); };
+    for (std::size_t i = 0; i < n_; ++i) {
+      const char* q = nullptr;
+      if (check(x_[i]) || check(y_[i]) || check(z_[i])) q = "position";
+      else if (check(vx_[i]) || check(vy_[i]) || check(vz_[i])) q = "velocity";
+      else if (check(rho_[i])) q = "density";
+      else if (check(pterm_[i])) q = "pressure";
+      else if (check(ax_[i]) || check(ay_[i]) || check(az_[i])) q = "acceleration";
+      if (q && (worst == n_ || id_[i] < id_[worst])) worst = i, quantity = q;
+    }
+    std::ostringstream msg;
+    msg << "scene " << scene_.name << ": step " << steps_ << " (t = " << time_
+        << " s): particle " << (worst < n_ ? id_[worst] : -1) << ": " << quantity
+        << " is not finite (NaN or infinity); the simulation stopped, no frame after the last "
+           "good one was written";
+    throw RunError(msg.str());
+  }
+
+  double pressure_of(std::size_t i) const {
+    return scene_.solver.pressure_form == PressureForm::density_weighted
+               ? double(pterm_[i]) * double(rho_[i]) * double(rho_[i])
+               : double(pterm_[i]);
+  }
+
+  template <class F> std::vector<Vec3> by_id3(F&& f) const {
+    std::vector<Vec3> out(n_);
+    for (std::size_t i = 0; i < n_; ++i) out[id_[i]] = f(i);
+    return out;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Sorting: stable counting sort by cell, then a gather of every particle array.
+  void sort_particles() {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, kGrain * 4),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t i = r.begin(); i != r.end(); ++i)
+                          keys_[i] = grid_.key_of(x_[i], y_[i], z_[i]);
+                      });
+    grid_.sort(keys_.data(), n_, order_.data());
+    for (Column<Real>* c : {&x_, &y_, &z_, &vx_, &vy_, &vz_}) gather(*c, scratch_);
+    gather(id_, iscratch_);
+    grid_.attach(x_.data(), y_.data(), z_.data(), Real(H_));
+  }
+
+  template <typename T> void gather(Column<T>& column, Column<T>& scratch) {
+    const std::uint32_t* __restrict order = order_.data();
+    const T* __restrict src = column.data();
+    T* __restrict dst = scratch.data();
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, kGrain * 8),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) dst[i] = src[order[i]];
+                      });
+    // The scratch becomes the column; the old column is the next scratch (same stagger kept
+    // per role is not needed: both were allocated with distinct page offsets).
+    column.swap(scratch);
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Passes
+  void evaluate_forces() {
+    if (scene_.solver.kernel == KernelFamily::muller) evaluate(muller_);
+    else evaluate(cubic_);
+  }
+
+  template <class K> void evaluate(const K& kernels) {
+    if (pair_mask_ & kWallsBit) density_pass<K, true>(kernels);
+    else density_pass<K, false>(kernels);
+    // One dispatch per step to the pair loop compiled for exactly this effect set.
+    if (scene_.solver.pressure_form == PressureForm::average)
+      (this->*force_table<K, PressureForm::average>()[pair_mask_])(kernels);
+    else
+      (this->*force_table<K, PressureForm::density_weighted>()[pair_mask_])(kernels);
+  }
+
+  template <class K> using ForcePass = void (SolverCore::*)(const K&);
+
+  template <class K, PressureForm F, std::size_t... M>
+  static std::array<ForcePass<K>, kPairMasks> make_force_table(std::index_sequence<M...>) {
+    return {{&SolverCore::template force_pass<K, static_cast<unsigned>(M), F>...}};
+  }
+  template <class K, PressureForm F> static const std::array<ForcePass<K>, kPairMasks>& force_table() {
+    static const std::array<ForcePass<K>, kPairMasks> table =
+        make_force_table<K, F>(std::make_index_sequence<kPairMasks>{});
+    return table;
+  }
+
+  // Tait equation (Becker & Teschner 2007, eq. 7): p = k ((rho/rho0)^gamma - 1).
+  Real tait_pressure(Real rho) const {
+    const double ratio = double(rho) / rho0_;
+    double power;
+    if (gamma_int_) {
+      // Integer gamma (7 by default): exponentiation by squaring, exact and ~10x cheaper
+      // than std::pow.
+      int e = static_cast<int>(std::lround(gamma_));
+      double base = ratio;
+      power = 1.0;
+      while (e > 0) {
+        if (e & 1) power *= base;
+        base *= base;
+        e >>= 1;
+      }
+    } else {
+      power = std::pow(ratio, gamma_);
+    }
+    double p = k_ * (power - 1.0);
+    if (scene_.material.clamp_negative_pressure && p < 0) p = 0;
+    return Real(p);
+  }
+
+  // Each pair loop runs over one contiguous candidate range and is marked `omp simd
+  // reduction`: without fast-math the compiler may not otherwise reorder a floating-point sum,
+  // and a plain `sum += term` loop vectorises only the terms and then adds the lanes one by
+  // one. The reduction order the vectoriser picks depends only on the range (its length and
+  // start), never on the thread that runs it, so results stay bit-identical for any number of
+  // threads (they may differ in the last bits between builds for different instruction sets).
+  // Only -fopenmp-simd is used: no OpenMP runtime, no threads other than TBB's.
+
+  template <class K, bool kWalls> void density_pass(const K& kernels) {
+    const Real m = Real(mass_);
+    const bool weighted = scene_.solver.pressure_form == PressureForm::density_weighted;
+    std::atomic<std::uint64_t> pairs{0};
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, n_, kGrain), [&](const tbb::blocked_range<std::size_t>& r) {
+          const Real* __restrict X = x_.data();
+          const Real* __restrict Y = y_.data();
+          const Real* __restrict Z = z_.data();
+          const Real* __restrict BX = bx_.data();
+          const Real* __restrict BY = by_.data();
+          const Real* __restrict BZ = bz_.data();
+          const Real* __restrict BPSI = bpsi_.data();
+          std::uint64_t local_pairs = 0;
+          for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            const Real xi = X[i], yi = Y[i], zi = Z[i];
+            Real fluid = 0;
+            // Density by summation, self term included (Mueller et al. 2003 eq. 3).
+            grid_.for_each_candidate_range(xi, yi, zi, [&](std::uint32_t b, std::uint32_t e) {
+              local_pairs += e - b;
+              Real sum = 0;
+#pragma omp simd reduction(+ : sum)
+              for (std::uint32_t j = b; j < e; ++j) {
+                const Real dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
+                const Real r2 = dx * dx + dy * dy + dz * dz;
+                sum += kernels.density(r2, std::sqrt(r2));
+              }
+              fluid += sum;
+            });
+            Real rho = m * fluid;
+            if constexpr (kWalls) {
+              // Boundary contribution, Akinci et al. 2012 eq. 6: sum_b psi_b W_ib.
+              Real boundary = 0;
+              bgrid_.for_each_candidate_range(xi, yi, zi, [&](std::uint32_t b, std::uint32_t e) {
+                local_pairs += e - b;
+                Real sum = 0;
+#pragma omp simd reduction(+ : sum)
+                for (std::uint32_t j = b; j < e; ++j) {
+                  const Real dx = xi - BX[j], dy = yi - BY[j], dz = zi - BZ[j];
+                  const Real r2 = dx * dx + dy * dy + dz * dz;
+                  sum += BPSI[j] * kernels.density(r2, std::sqrt(r2));
+                }
+                boundary += sum;
+              });
+              rho += boundary;
+            }
+            rho_[i] = rho;
+            inv_rho_[i] = Real(1) / rho;
+            const Real p = tait_pressure(rho);
+            pterm_[i] = weighted ? p / (rho * rho) : p;
+          }
+          pairs += local_pairs;
+        });
+    counters_.density_pairs += pairs.load();
+  }
+
+  // The fused pair loop for the pairwise effect set M (kPressureBit | kViscosityBit |
+  // kArtificialBit | kWallsBit): every term of an absent effect is compiled out.
+  template <class K, unsigned M, PressureForm F> void force_pass(const K& kernels) {
+    constexpr bool kPressure = (M & kPressureBit) != 0;
+    constexpr bool kViscosity = (M & kViscosityBit) != 0;
+    constexpr bool kArtificial = (M & kArtificialBit) != 0;
+    constexpr bool kWalls = (M & kWallsBit) != 0;
+    constexpr bool kGradient = kPressure || kArtificial;
+    const Real m = Real(mass_), mu = Real(mu_);
+    // Monaghan 1992's regulariser 0.01 h^2 keeps Pi_ij finite for close pairs.
+    const Real eps2 = Real(0.01 * h_ * h_);
+    const Real alpha_c_h = Real(alpha_ * c_ * h_);
+    const Real gx = g_[0], gy = g_[1], gz = g_[2];
+    const bool gravity = gravity_on_;
+    std::atomic<std::uint64_t> pairs_fluid{0}, pairs_boundary{0};
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, n_, kGrain), [&](const tbb::blocked_range<std::size_t>& r) {
+          const Real* __restrict X = x_.data();
+          const Real* __restrict Y = y_.data();
+          const Real* __restrict Z = z_.data();
+          const Real* __restrict VX = vx_.data();
+          const Real* __restrict VY = vy_.data();
+          const Real* __restrict VZ = vz_.data();
+          const Real* __restrict P = pterm_.data();
+          const Real* __restrict IR = inv_rho_.data();
+          const Real* __restrict RHO = rho_.data();
+          const Real* __restrict BX = bx_.data();
+          const Real* __restrict BY = by_.data();
+          const Real* __restrict BZ = bz_.data();
+          const Real* __restrict BPSI = bpsi_.data();
+          std::uint64_t local_fluid = 0, local_boundary = 0;
+          for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            const Real xi = X[i], yi = Y[i], zi = Z[i];
+            const Real vxi = VX[i], vyi = VY[i], vzi = VZ[i];
+            const Real pi = P[i], rhoi = RHO[i], inv_rhoi = IR[i];
+            Real pax = 0, pay = 0, paz = 0; // pressure sums
+            Real vax = 0, vay = 0, vaz = 0; // viscosity sums
+            Real aax = 0, aay = 0, aaz = 0; // artificial viscosity sums
+            grid_.for_each_candidate_range(xi, yi, zi, [&](std::uint32_t b, std::uint32_t e) {
+              local_fluid += e - b;
+              Real spx = 0, spy = 0, spz = 0, svx = 0, svy = 0, svz = 0, sax = 0, say = 0, saz = 0;
+#pragma omp simd reduction(+ : spx, spy, spz, svx, svy, svz, sax, say, saz)
+              for (std::uint32_t j = b; j < e; ++j) {
+                const Real dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
+                const Real r2 = dx * dx + dy * dy + dz * dz;
+                const Real rr = std::sqrt(r2);
+                if constexpr (kGradient) {
+                  const Real g = kernels.gradient_factor(r2, rr);
+                  if constexpr (kPressure) {
+                    // density_weighted: (p_i/rho_i^2 + p_j/rho_j^2) (Monaghan 1992 eq. 3.3);
+                    // average: (p_i + p_j)/2 * 1/rho_j (lecture; Mueller et al. 2003 eq. 10).
+                    Real t;
+                    if constexpr (F == PressureForm::density_weighted) t = (pi + P[j]) * g;
+                    else t = (pi + P[j]) * IR[j] * g;
+                    spx += t * dx, spy += t * dy, spz += t * dz;
+                  }
+                  if constexpr (kArtificial) {
+                    // Monaghan 1992 eq. 4.1 (beta = 0): Pi_ij = -alpha c h (v_ij.x_ij) /
+                    // (rho_ij (r^2 + 0.01 h^2)) for approaching pairs, 0 otherwise.
+                    const Real vr = (vxi - VX[j]) * dx + (vyi - VY[j]) * dy + (vzi - VZ[j]) * dz;
+                    const Real pij = -alpha_c_h * vr * Real(2) / ((rhoi + RHO[j]) * (r2 + eps2));
+                    const Real t = (vr < Real(0) ? pij : Real(0)) * g;
+                    sax += t * dx, say += t * dy, saz += t * dz;
+                  }
+                }
+                if constexpr (kViscosity) {
+                  // mu lap(v) in the (v_j - v_i) form (lecture; Mueller et al. 2003 eq. 14).
+                  const Real t = kernels.laplacian(r2, rr) * IR[j];
+                  svx += (VX[j] - vxi) * t, svy += (VY[j] - vyi) * t, svz += (VZ[j] - vzi) * t;
+                }
+              }
+              pax += spx, pay += spy, paz += spz;
+              vax += svx, vay += svy, vaz += svz;
+              aax += sax, aay += say, aaz += saz;
+            });
+            Real bax = 0, bay = 0, baz = 0;
+            if constexpr (kWalls && kPressure) {
+              // Akinci et al. 2012 eq. 10: a_i -= sum_b psi_b p_i/rho_i^2 grad W_ib (the fluid
+              // particle's own pressure acts on the wall). Full mirroring of the density-
+              // weighted pair term (twice this) was measured unstable at rest: the hydrostatic
+              // tank test never settles (KE stays at 40% of its peak, densities -10%).
+              bgrid_.for_each_candidate_range(xi, yi, zi, [&](std::uint32_t b, std::uint32_t e) {
+                local_boundary += e - b;
+                Real sx = 0, sy = 0, sz = 0;
+#pragma omp simd reduction(+ : sx, sy, sz)
+                for (std::uint32_t j = b; j < e; ++j) {
+                  const Real dx = xi - BX[j], dy = yi - BY[j], dz = zi - BZ[j];
+                  const Real r2 = dx * dx + dy * dy + dz * dz;
+                  const Real t = BPSI[j] * kernels.gradient_factor(r2, std::sqrt(r2));
+                  sx += t * dx, sy += t * dy, sz += t * dz;
+                }
+                bax += sx, bay += sy, baz += sz;
+              });
+            }
+            Real axi = 0, ayi = 0, azi = 0;
+            if constexpr (kPressure) {
+              const Real pb = F == PressureForm::density_weighted ? pi : pi * inv_rhoi * inv_rhoi;
+              const Real pf = F == PressureForm::density_weighted ? m : Real(0.5) * m * inv_rhoi;
+              axi -= pf * pax + pb * bax;
+              ayi -= pf * pay + pb * bay;
+              azi -= pf * paz + pb * baz;
+            }
+            if constexpr (kArtificial) {
+              axi -= m * aax, ayi -= m * aay, azi -= m * aaz;
+            }
+            if constexpr (kViscosity) {
+              // a = f / rho_i, f = mu sum_j m_j/rho_j (v_j - v_i) L_ij.
+              const Real f = mu * m * inv_rhoi;
+              axi += f * vax, ayi += f * vay, azi += f * vaz;
+            }
+            if (gravity) axi += gx, ayi += gy, azi += gz;
+            ax_[i] = axi, ay_[i] = ayi, az_[i] = azi;
+          }
+          pairs_fluid += local_fluid;
+          pairs_boundary += local_boundary;
+        });
+    const std::uint64_t fluid = pairs_fluid.load(), boundary = pairs_boundary.load();
+    if (kPressure) counters_.evaluations[effect_index(Effect::pressure)] += fluid;
+    if (kViscosity) counters_.evaluations[effect_index(Effect::viscosity)] += fluid;
+    if (kArtificial) counters_.evaluations[effect_index(Effect::artificial_viscosity)] += fluid;
+    if (kWalls) counters_.evaluations[effect_index(Effect::walls)] += boundary;
+    if (gravity_on_) counters_.evaluations[effect_index(Effect::gravity)] += n_;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  Scene scene_;
+  Vec3 origin_;
+  double extent_[3] = {0, 0, 0};
+  CubicSplineSet<Real> cubic_;
+  MullerSet<Real> muller_;
+  double H_ = 0, h_ = 0, rho0_ = 0, k_ = 0, gamma_ = 7, mu_ = 0, alpha_ = 0, c_ = 0, mass_ = 0;
+  bool gamma_int_ = true, gravity_on_ = false;
+  unsigned pair_mask_ = 0;
+  Real g_[3] = {0, 0, 0};
+
+  std::size_t n_ = 0, nb_ = 0;
+  Column<Real> x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, rho_, pterm_, inv_rho_, scratch_;
+  Column<std::int32_t> id_, iscratch_;
+  Column<std::uint32_t> keys_, order_;
+  Column<Real> bx_, by_, bz_, bpsi_;
+  NeighbourGrid<Real> grid_, bgrid_;
+
+  double time_ = 0;
+  std::uint64_t steps_ = 0;
+  double v2max_ = 0, a2max_ = 0;
+  WorkCounters counters_;
+  std::function<void(const std::string&)> warning_;
+};
+
+} // namespace tait::sim

@@ -1,0 +1,186 @@
+// Scene validation: every bad input is an InputError "FILE: json.path: message".
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include "tait/errors.h"
+#include "tait/sim/scene.h"
+#include "tait/sim/solver.h"
+#include "test_helpers.h"
+
+using namespace tait::sim;
+using tait::sim::testing::scene_json;
+
+namespace {
+
+const std::string kBox = R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.2, 0.2]}}])";
+const std::string kEffects = R"(["gravity", "pressure", "viscosity", "walls"])";
+
+// Parses `text` and returns the InputError message ("" if it parsed).
+std::string error_of(const std::string& text) {
+  try {
+    parse_scene(text, "scene.json");
+  } catch (const tait::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string replace(std::string text, const std::string& from, const std::string& to) {
+  const std::size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+// Expects parsing `text` to fail with a message starting "scene.json: " and containing
+// `fragment`.
+void expect_error(const std::string& text, const std::string& fragment) {
+  const std::string message = error_of(text);
+  EXPECT_NE(message.find(fragment), std::string::npos)
+      << "expected \"" << fragment << "\" in: \"" << message << "\"";
+  EXPECT_EQ(message.rfind("scene.json: ", 0), 0u) << message;
+}
+
+} // namespace
+
+TEST(Scene, ValidSceneParsesWithDefaults) {
+  const Scene s = parse_scene(scene_json(kEffects, kBox), "scene.json");
+  EXPECT_EQ(s.name, "test");
+  EXPECT_EQ(s.fluid.size(), 1u);
+  EXPECT_TRUE(s.effects.has(Effect::viscosity));
+  EXPECT_FALSE(s.effects.has(Effect::artificial_viscosity));
+  EXPECT_EQ(s.solver.kernel, KernelFamily::cubic_spline);
+  EXPECT_EQ(s.solver.pressure_form, PressureForm::density_weighted);
+  EXPECT_EQ(s.time.frame_count(), 31);
+  EXPECT_EQ(s.reconstruction.kernel, "aniso");
+  EXPECT_EQ(s.hash.size(), 16u);
+  // speed_of_sound 20 m/s -> k = rho0 c^2 / gamma
+  EXPECT_NEAR(s.material.stiffness, 1000.0 * 400.0 / 7.0, 1e-9);
+  EXPECT_EQ(s.material.stiffness_source, "speed_of_sound");
+}
+
+TEST(Scene, StiffnessFromEachSource) {
+  const std::string k = scene_json(kEffects, kBox, R"({"min": [0,0,0], "max": [0.4,0.4,0.4]})",
+                                   R"({"viscosity": 0.1, "stiffness": 500000})");
+  const Scene a = parse_scene(k, "a.json");
+  EXPECT_EQ(a.material.stiffness, 500000.0);
+  EXPECT_NEAR(a.material.speed_of_sound, std::sqrt(7 * 500000.0 / 1000.0), 1e-9);
+  // Becker & Teschner: c_s = v_max / sqrt(eta), k = rho0 c_s^2 / gamma
+  const Scene b = parse_scene(
+      scene_json(kEffects, kBox, R"({"min": [0,0,0], "max": [0.4,0.4,0.4]})",
+                 R"({"viscosity": 0.1, "density_error": 0.01, "max_speed": 3})"),
+      "b.json");
+  EXPECT_NEAR(b.material.speed_of_sound, 30.0, 1e-9);
+  EXPECT_NEAR(b.material.stiffness, 1000.0 * 900.0 / 7.0, 1e-6);
+  // density_error without max_speed: free fall from the fluid top (0.2 m) to the floor
+  const Scene c = parse_scene(scene_json(kEffects, kBox, R"({"min": [0,0,0], "max": [0.4,0.4,0.4]})",
+                                         R"({"viscosity": 0.1, "density_error": 0.04})"),
+                              "c.json");
+  EXPECT_NEAR(c.material.speed_of_sound, std::sqrt(2 * 9.81 * 0.2) / 0.2, 1e-9);
+  expect_error(scene_json(kEffects, kBox, R"({"min": [0,0,0], "max": [0.4,0.4,0.4]})",
+                          R"({"viscosity": 0.1, "stiffness": 5, "speed_of_sound": 3})"),
+               "material: give at most one of");
+}
+
+TEST(Scene, UnknownKeysNameTheirPath) {
+  const std::string good = scene_json(kEffects, kBox);
+  expect_error(replace(good, R"("name": "test")", R"("name": "test", "colour": 1)"),
+               "scene.json: colour: unknown key");
+  expect_error(replace(good, R"("rest_density")", R"("rest_densty")"),
+               "material.rest_densty: unknown key (did you mean \"rest_density\"?)");
+  expect_error(replace(good, R"("max": [0.2, 0.2, 0.2])", R"("max": [0.2, 0.2, 0.2], "x": 1)"),
+               "fluid[0].box.x: unknown key");
+  expect_error(replace(good, R"("fps": 30)", R"("fps": 30, "substeps": 3)"),
+               "time.substeps: unknown key");
+  expect_error(replace(good, R"("walls"])", R"("walls", "surface_tensoin"])"),
+               "effects[4]: unknown effect \"surface_tensoin\"");
+}
+
+TEST(Scene, WrongTypes) {
+  const std::string good = scene_json(kEffects, kBox);
+  expect_error(replace(good, R"("particle_spacing": 0.02)", R"("particle_spacing": "0.02")"),
+               "particle_spacing: expected a number, got a string");
+  expect_error(replace(good, R"("max": [0.4, 0.4, 0.4])", R"("max": [0.4, 0.4])"),
+               "container.max: expected an array of 3 numbers");
+  expect_error(replace(good, R"("rest_density": 1000)", R"("rest_density": true)"),
+               "material.rest_density: expected a number, got a boolean");
+  expect_error(replace(good, R"("effects": [)", R"("effects": [3, )"),
+               "effects[0]: expected an effect name");
+  expect_error(replace(good, kBox, R"({"box": 1})"), "fluid: expected an array of blocks");
+}
+
+TEST(Scene, ImpossibleValues) {
+  const std::string good = scene_json(kEffects, kBox);
+  expect_error(replace(good, R"("particle_spacing": 0.02)", R"("particle_spacing": 0)"),
+               "particle_spacing: must be positive");
+  expect_error(replace(good, R"("rest_density": 1000)", R"("rest_density": -1000)"),
+               "material.rest_density: must be positive");
+  expect_error(replace(good, R"("fps": 30)", R"("fps": 0)"), "time.fps: must be positive");
+  expect_error(replace(good, R"("viscosity": 0.05)", R"("viscosity": 0)"),
+               "material.viscosity: the effect \"viscosity\" is listed");
+  expect_error(replace(good, R"("speed_of_sound": 20)", R"("speed_of_sound": -2)"),
+               "material.speed_of_sound: must be positive");
+  expect_error(replace(good, R"("walls"])", R"("walls", "walls"])"),
+               "effects[4]: \"walls\" is listed twice");
+  expect_error(replace(good, R"("particle_spacing": 0.02)", R"("particle_spacing": 0.00001)"),
+               "particle_spacing: the fluid blocks would hold about");
+}
+
+TEST(Scene, FluidOutsideTheContainer) {
+  expect_error(scene_json(kEffects, R"([{"box": {"min": [0, 0, 0], "max": [0.5, 0.2, 0.2]}}])"),
+               "fluid[0].box: fluid outside the container");
+  expect_error(scene_json(kEffects, kBox.substr(0, kBox.size() - 1) +
+                                        R"(, {"sphere": {"center": [0.3, 0.3, 0.3], "radius": 0.2}}])"),
+               "fluid[1].sphere: fluid outside the container");
+  expect_error(scene_json(kEffects, R"([{"box": {"min": [0.1, 0, 0], "max": [0.1, 0.2, 0.2]}}])"),
+               "fluid[0].box.max: must exceed box.min");
+  expect_error(scene_json(kEffects, "[]"), "fluid: must list at least one block");
+}
+
+TEST(Scene, MalformedJsonNamesLineAndColumn) {
+  const std::string message = error_of("{\n  \"name\": \"x\",\n  \"particle_spacing\": ,\n}");
+  EXPECT_NE(message.find("scene.json: malformed JSON at line 3"), std::string::npos) << message;
+}
+
+TEST(Scene, ReconstructionBlockIsValidated) {
+  const std::string good = scene_json(kEffects, kBox);
+  const std::string with =
+      replace(good, R"("name": "test")",
+              R"("name": "test", "reconstruction": {"kernel": "iso", "voxel_size": 0.4, "format": "obj"})");
+  const Scene s = parse_scene(with, "scene.json");
+  EXPECT_EQ(s.reconstruction.kernel, "iso");
+  EXPECT_EQ(s.reconstruction.voxel_size, 0.4);
+  EXPECT_EQ(s.reconstruction.format, "obj");
+  expect_error(replace(with, R"("kernel": "iso")", R"("kernel": "isotropic")"),
+               "reconstruction.kernel: \"isotropic\" is not one of iso, aniso");
+  expect_error(replace(with, R"("voxel_size": 0.4)", R"("voxel_size": 0)"),
+               "reconstruction.voxel_size: must be positive");
+}
+
+TEST(Scene, ShippedScenesAreValid) {
+  const std::filesystem::path dir = std::filesystem::path(TAIT_SOURCE_DIR) / "data" / "scenes";
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".json") continue;
+    SCOPED_TRACE(entry.path().string());
+    const Scene s = load_scene(entry.path().string());
+    EXPECT_EQ(s.name, entry.path().stem().string());
+    ++count;
+  }
+  EXPECT_GE(count, 6);
+}
+
+TEST(Scene, MissingFileIsAnInputError) {
+  EXPECT_THROW(load_scene("/nonexistent/scene.json"), tait::InputError);
+}
+
+TEST(Scene, FluidWithoutLatticePointsIsAnInputErrorAtStart) {
+  // A block thinner than the wall gap holds no lattice point: refused before any step runs.
+  const Scene s = parse_scene(
+      scene_json(kEffects, R"([{"box": {"min": [0, 0, 0], "max": [0.01, 0.2, 0.2]}}])"),
+      "scene.json");
+  EXPECT_THROW(tait::sim::Solver solver(s), tait::InputError);
+}

@@ -1,0 +1,347 @@
+// Solver oracles: Newton's third law and momentum conservation, determinism across runs and
+// thread counts, absent effects not computed, NaN detection, frames landing on frame times,
+// and translation invariance (10 km from the origin).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <tbb/global_control.h>
+
+#include "tait/cache/frame.h"
+#include "tait/errors.h"
+#include "tait/sim/run.h"
+#include "tait/sim/solver.h"
+#include "test_helpers.h"
+
+using namespace tait::sim;
+using tait::sim::testing::make_scene;
+
+namespace {
+
+// A free block of 10x10x10 particles with random velocities (mean (0.5, 0.2, -0.1) m/s, spread
+// 0.3 m/s) and jittered positions, no gravity and no walls: total momentum must not change.
+Solver free_block(const std::string& precision) {
+  const Scene scene = make_scene(
+      R"(["pressure", "viscosity", "artificial_viscosity"])",
+      R"([{"box": {"min": [0.3, 0.3, 0.3], "max": [0.5, 0.5, 0.5]}}])",
+      R"({"min": [0, 0, 0], "max": [0.8, 0.8, 0.8]})",
+      R"({"rest_density": 1000, "viscosity": 0.5, "speed_of_sound": 20,
+          "artificial_viscosity": 0.1, "negative_pressure": "keep"})",
+      R"(, "solver": {"precision": ")" + precision + R"("})");
+  Solver solver(scene);
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> jitter(-0.2, 0.2), spread(-0.3, 0.3);
+  std::vector<Vec3> x = solver.positions(), v(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    for (int a = 0; a < 3; ++a) x[i][a] += jitter(rng) * scene.particle_spacing;
+    v[i] = {0.5 + spread(rng), 0.2 + spread(rng), -0.1 + spread(rng)};
+  }
+  solver.set_particles(x, v);
+  return solver;
+}
+
+// |sum m a| / sum m |a| over the last force evaluation.
+double net_force_ratio(const Solver& solver) {
+  double net[3] = {0, 0, 0}, magnitude = 0;
+  for (const Vec3& a : solver.accelerations()) {
+    for (int d = 0; d < 3; ++d) net[d] += a[d];
+    magnitude += std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+  }
+  return std::sqrt(net[0] * net[0] + net[1] * net[1] + net[2] * net[2]) / magnitude;
+}
+
+Vec3 momentum(const Solver& solver) {
+  Vec3 p{0, 0, 0};
+  for (const Vec3& v : solver.velocities())
+    for (int d = 0; d < 3; ++d) p[d] += solver.particle_mass() * v[d];
+  return p;
+}
+
+double momentum_scale(const Solver& solver) {
+  double s = 0;
+  for (const Vec3& v : solver.velocities())
+    s += solver.particle_mass() * std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  return s;
+}
+
+void expect_momentum_conserved(const std::string& precision, double force_tolerance,
+                               double momentum_tolerance) {
+  Solver solver = free_block(precision);
+  ASSERT_EQ(solver.fluid_count(), 1000u);
+  EXPECT_LT(net_force_ratio(solver), force_tolerance);
+  const Vec3 p0 = momentum(solver);
+  const double scale = momentum_scale(solver);
+  for (int step = 0; step < 1000; ++step) solver.step(1.0);
+  const Vec3 p1 = momentum(solver);
+  const double drift = std::sqrt((p1[0] - p0[0]) * (p1[0] - p0[0]) +
+                                 (p1[1] - p0[1]) * (p1[1] - p0[1]) +
+                                 (p1[2] - p0[2]) * (p1[2] - p0[2]));
+  std::printf("[ %s ] net force / sum |f| = %.3g, momentum drift over 1000 steps = %.3g of "
+              "sum m|v| (t = %.3f s)\n",
+              precision.c_str(), net_force_ratio(solver), drift / scale, solver.time());
+  EXPECT_LT(drift / scale, momentum_tolerance);
+  EXPECT_GT(solver.counters().evaluations[effect_index(Effect::pressure)], 0u);
+}
+
+// A small drop into a pool with every effect that a production scene uses.
+Scene small_drop() {
+  return make_scene(R"(["gravity", "pressure", "viscosity", "walls"])",
+                    R"([{"box": {"min": [0, 0, 0], "max": [0.3, 0.12, 0.2]}},
+                        {"sphere": {"center": [0.15, 0.2, 0.1], "radius": 0.05},
+                         "velocity": [0, -1, 0]}])",
+                    R"({"min": [0, 0, 0], "max": [0.3, 0.3, 0.2]})");
+}
+
+std::vector<tait::cache::ParticleFrame> run_frames(const Scene& scene, int frames) {
+  std::vector<tait::cache::ParticleFrame> out;
+  RunSettings settings;
+  settings.max_frames = frames;
+  settings.on_frame = [&](const tait::cache::ParticleFrame& f, const FrameRecord&) {
+    out.push_back(f);
+  };
+  run_simulation(scene, settings);
+  return out;
+}
+
+template <typename T> bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+void expect_identical(const std::vector<tait::cache::ParticleFrame>& a,
+                      const std::vector<tait::cache::ParticleFrame>& b, const char* what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (std::size_t f = 0; f < a.size(); ++f) {
+    EXPECT_TRUE(same_bytes(a[f].position, b[f].position)) << what << " frame " << f;
+    EXPECT_TRUE(same_bytes(a[f].velocity, b[f].velocity)) << what << " frame " << f;
+    EXPECT_TRUE(same_bytes(a[f].density, b[f].density)) << what << " frame " << f;
+    EXPECT_TRUE(same_bytes(a[f].pressure, b[f].pressure)) << what << " frame " << f;
+    EXPECT_TRUE(same_bytes(a[f].id, b[f].id)) << what << " frame " << f;
+    EXPECT_EQ(a[f].meta.time, b[f].meta.time) << what;
+  }
+}
+
+} // namespace
+
+TEST(Solver, NewtonsThirdLawAndMomentumDouble) {
+  // Double precision: pairwise forces cancel to round-off, momentum drifts < 1e-10.
+  expect_momentum_conserved("double", 1e-12, 1e-10);
+}
+
+TEST(Solver, NewtonsThirdLawAndMomentumFloat) {
+  // Single precision (the default): the pair terms of i and j are evaluated in different
+  // summation orders, so they cancel only to float round-off; drift < 1e-5.
+  expect_momentum_conserved("float", 1e-5, 1e-5);
+}
+
+TEST(Solver, TwoParticleForcesAreExactlyOpposite) {
+  for (const char* precision : {"float", "double"}) {
+    const Scene scene = make_scene(
+        R"(["pressure", "viscosity"])", R"([{"box": {"min": [0.3, 0.3, 0.3], "max": [0.34, 0.34, 0.34]}}])",
+        R"({"min": [0, 0, 0], "max": [0.8, 0.8, 0.8]})",
+        R"({"rest_density": 1000, "viscosity": 0.5, "speed_of_sound": 20, "negative_pressure": "keep"})",
+        std::string(R"(, "solver": {"precision": ")") + precision + R"("})");
+    Solver solver(scene);
+    solver.set_particles({{0.3, 0.3, 0.3}, {0.312, 0.305, 0.301}}, {{0.1, 0, 0}, {-0.2, 0.3, 0}});
+    const std::vector<Vec3> a = solver.accelerations();
+    for (int d = 0; d < 3; ++d) EXPECT_EQ(a[0][d], -a[1][d]) << precision << " axis " << d;
+    EXPECT_NE(a[0][0], 0.0);
+  }
+}
+
+TEST(Solver, DeterministicAcrossRunsAndThreadCounts) {
+  const Scene scene = small_drop();
+  std::vector<tait::cache::ParticleFrame> two_a, two_b, one;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+    two_a = run_frames(scene, 4);
+    two_b = run_frames(scene, 4);
+  }
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = run_frames(scene, 4);
+  }
+  ASSERT_EQ(two_a.size(), 4u);
+  EXPECT_GT(two_a[0].size(), 500u);
+  expect_identical(two_a, two_b, "two runs");
+  expect_identical(two_a, one, "1 vs 2 threads");
+  // Something moved (the test is not vacuous).
+  EXPECT_FALSE(same_bytes(two_a[0].position, two_a[3].position));
+
+  // Through the cache files too: written and read back, the caches are identical.
+  const auto dir = std::filesystem::temp_directory_path() / "tait_test_determinism";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  for (std::size_t f = 0; f < two_a.size(); ++f) {
+    const std::string pa = (dir / ("a_" + std::to_string(f) + ".vdb")).string();
+    const std::string pb = (dir / ("b_" + std::to_string(f) + ".vdb")).string();
+    tait::cache::write_frame(pa, two_a[f]);
+    tait::cache::write_frame(pb, one[f]);
+    const tait::cache::ParticleFrame ra = tait::cache::read_frame(pa);
+    const tait::cache::ParticleFrame rb = tait::cache::read_frame(pb);
+    expect_identical({ra}, {rb}, "cache files");
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Solver, AbsentEffectIsNeverComputed) {
+  const std::string fluid = R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.2, 0.2]}}])";
+  Solver without(make_scene(R"(["gravity", "pressure", "walls"])", fluid));
+  Solver with(make_scene(R"(["gravity", "pressure", "viscosity", "walls"])", fluid));
+  for (int i = 0; i < 20; ++i) without.step(1.0), with.step(1.0);
+  const auto& c0 = without.counters();
+  const auto& c1 = with.counters();
+  EXPECT_EQ(c0.evaluations[effect_index(Effect::viscosity)], 0u);
+  EXPECT_GT(c0.evaluations[effect_index(Effect::pressure)], 0u);
+  EXPECT_GT(c0.evaluations[effect_index(Effect::walls)], 0u);
+  EXPECT_EQ(c0.evaluations[effect_index(Effect::artificial_viscosity)], 0u);
+  EXPECT_EQ(c1.evaluations[effect_index(Effect::viscosity)],
+            c1.evaluations[effect_index(Effect::pressure)]);
+  EXPECT_GT(c1.evaluations[effect_index(Effect::viscosity)], 0u);
+
+  // Gravity alone: no pairwise term at all, and no walls pass.
+  Solver falling(make_scene(R"(["gravity"])", fluid));
+  for (int i = 0; i < 5; ++i) falling.step(1e-3);
+  const auto& c2 = falling.counters();
+  EXPECT_EQ(c2.evaluations[effect_index(Effect::pressure)], 0u);
+  EXPECT_EQ(c2.evaluations[effect_index(Effect::viscosity)], 0u);
+  EXPECT_EQ(c2.evaluations[effect_index(Effect::walls)], 0u);
+  EXPECT_EQ(c2.evaluations[effect_index(Effect::gravity)], 6u * falling.fluid_count());
+  EXPECT_EQ(falling.boundary_count(), 0u);
+  // Free fall is exact for leapfrog: v = g t.
+  EXPECT_NEAR(falling.velocities()[0][1], -9.81 * falling.time(), 1e-5);
+}
+
+TEST(Solver, NonFiniteValueStopsWithStepParticleAndQuantity) {
+  Solver solver(make_scene(R"(["gravity", "pressure", "walls"])",
+                           R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.2, 0.2]}}])"));
+  std::vector<Vec3> x = solver.positions(), v = solver.velocities();
+  v[0][1] = std::nan("");
+  solver.set_particles(x, v);
+  try {
+    solver.step(1.0);
+    FAIL() << "no error";
+  } catch (const tait::RunError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("step 1"), std::string::npos) << m;
+    EXPECT_NE(m.find("particle 0: position is not finite"), std::string::npos) << m;
+  }
+}
+
+TEST(Solver, FramesLandExactlyOnFrameTimes) {
+  const Scene scene = small_drop();
+  RunSettings settings;
+  settings.max_frames = 3;
+  const RunResult result = run_simulation(scene, settings);
+  ASSERT_EQ(result.frames.size(), 3u);
+  for (const FrameRecord& r : result.frames) {
+    EXPECT_EQ(r.time, r.frame / scene.time.fps);
+    if (r.frame > 0) {
+      EXPECT_GT(r.steps, 0u);
+      EXPECT_LE(r.dt_max, scene.time.dt_max);
+      EXPECT_GE(r.dt_min, scene.time.dt_min);
+    }
+    EXPECT_EQ(r.stats.escaped, 0u);
+  }
+  const nlohmann::json doc = run_report(scene, result, 2);
+  for (const char* key : {"scene", "effects", "fluid_particles", "boundary_particles", "threads",
+                          "wall_seconds", "frames"})
+    EXPECT_TRUE(doc.contains(key)) << key;
+  for (const char* key : {"frame", "time", "steps", "dt_min", "dt_max", "density_error_mean",
+                          "density_error_max", "max_speed", "kinetic_energy", "potential_energy",
+                          "escaped", "wall_seconds"})
+    EXPECT_TRUE(doc["frames"][1].contains(key)) << key;
+  EXPECT_EQ(doc["effects"], nlohmann::json({"gravity", "pressure", "viscosity", "walls"}));
+}
+
+TEST(Solver, SameMotionTenKilometresFromTheOrigin) {
+  // Positions are kept relative to the container's min corner, so a translated scene runs the
+  // identical computation: motion relative to the container is bit-identical.
+  Scene near = small_drop();
+  Scene far = near;
+  for (int a = 0; a < 3; ++a) {
+    const double shift = a == 0 ? 10000.0 : (a == 2 ? -10000.0 : 0.0);
+    far.container_min[a] += shift, far.container_max[a] += shift;
+    for (FluidBlock& b : far.fluid) b.min[a] += shift, b.max[a] += shift, b.center[a] += shift;
+  }
+  Solver a(near), b(far);
+  a.advance_to(0.05);
+  b.advance_to(0.05);
+  const auto pa = a.positions(), pb = b.positions();
+  ASSERT_EQ(pa.size(), pb.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < pa.size(); ++i)
+    for (int d = 0; d < 3; ++d)
+      worst = std::max(worst, std::abs((pa[i][d] - near.container_min[d]) -
+                                       (pb[i][d] - far.container_min[d])));
+  // The only difference is the double subtraction of the origin in this comparison.
+  EXPECT_LT(worst, 1e-11);
+}
+
+TEST(Solver, FloatAgainstDoublePositions) {
+  // What single precision costs: the same drop run in float and in double for 0.1 s (about
+  // 450 steps); the largest position difference, in particle spacings.
+  Scene f = small_drop(), d = small_drop();
+  d.solver.precision = Precision::double_precision;
+  Solver a(f), b(d);
+  a.advance_to(0.1);
+  b.advance_to(0.1);
+  const auto pa = a.positions(), pb = b.positions();
+  double worst = 0, mean = 0;
+  for (std::size_t i = 0; i < pa.size(); ++i) {
+    double e2 = 0;
+    for (int k = 0; k < 3; ++k) e2 += (pa[i][k] - pb[i][k]) * (pa[i][k] - pb[i][k]);
+    worst = std::max(worst, std::sqrt(e2));
+    mean += std::sqrt(e2);
+  }
+  mean /= double(pa.size());
+  std::printf("[ float vs double ] after %llu steps: position difference max %.3g, mean %.3g "
+              "particle spacings\n",
+              (unsigned long long)a.steps(), worst / f.particle_spacing, mean / f.particle_spacing);
+  EXPECT_LT(worst / f.particle_spacing, 0.1);
+}
+
+TEST(Solver, TimeStepFloorWarns) {
+  Scene scene = small_drop();
+  scene.time.dt_min = 1e-3; // above the CFL step (~4e-4 s): every step hits the floor
+  Solver solver(scene);
+  std::vector<std::string> warnings;
+  solver.set_warning_handler([&](const std::string& w) { warnings.push_back(w); });
+  const AdvanceReport r = solver.advance_to(0.003);
+  EXPECT_GT(r.dt_floor_hits, 0u);
+  ASSERT_EQ(warnings.size(), 1u); // once per advance, not once per step
+  EXPECT_NE(warnings[0].find("time.dt_min"), std::string::npos) << warnings[0];
+}
+
+TEST(Solver, InitialLatticeStartsAtRestDensity) {
+  // A closed box filled with fluid: interior particles start at rho0 to round-off (the mass is
+  // rho0 / lattice sum of W); particles at the walls, edges and corners within 0.5% (the wall
+  // gap, and the max faces snapped onto the lattice).
+  const Scene scene = make_scene(R"(["pressure", "walls"])",
+                                 R"([{"box": {"min": [0, 0, 0], "max": [0.3, 0.3, 0.3]}}])",
+                                 R"({"min": [0, 0, 0], "max": [0.3, 0.3, 0.3]})");
+  const Solver solver(scene);
+  const std::vector<Vec3> x = solver.positions();
+  const std::vector<double> rho = solver.densities();
+  const double H = solver.support_radius(), rho0 = scene.material.rest_density;
+  double interior = 0, face = 0, any = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    int near_walls = 0;
+    for (int a = 0; a < 3; ++a)
+      near_walls += (x[i][a] < H || x[i][a] > 0.3 - H) ? 1 : 0;
+    const double error = std::abs(rho[i] / rho0 - 1);
+    if (near_walls == 0) interior = std::max(interior, error);
+    if (near_walls <= 1) face = std::max(face, error);
+    any = std::max(any, error);
+  }
+  std::printf("[ rest density ] %zu particles: max |rho/rho0 - 1| interior %.2g, at faces %.2g, "
+              "anywhere (edges, corners) %.2g\n",
+              x.size(), interior, face, any);
+  EXPECT_LT(interior, 1e-5);
+  EXPECT_LT(face, 5e-3);
+  EXPECT_LT(any, 1e-2);
+}

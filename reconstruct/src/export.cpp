@@ -1,0 +1,273 @@
+// Mesh files: binary PLY written directly (assimp's PLY exporter cannot carry a velocity
+// property), OBJ, GLB and STL through assimp, and reading any mesh back through assimp for
+// `tait info` and the tests. The only translation unit that includes assimp.
+#include "tait/reconstruct/export.h"
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <unordered_map>
+
+#include <assimp/Exporter.hpp>
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include "tait/cache/atomic_file.h"
+#include "tait/errors.h"
+#include "tait/reconstruct/mesh_info.h"
+
+namespace tait::reconstruct {
+namespace {
+
+void check_finite(const TriangleMesh& mesh, const std::string& path) {
+  for (const auto& p : mesh.positions)
+    for (double x : p)
+      if (!std::isfinite(x)) throw InputError(path + ": mesh has a non-finite vertex position");
+  for (const auto& n : mesh.normals)
+    for (float x : n)
+      if (!std::isfinite(x)) throw InputError(path + ": mesh has a non-finite normal");
+  for (const auto& v : mesh.velocities)
+    for (float x : v)
+      if (!std::isfinite(x)) throw InputError(path + ": mesh has a non-finite velocity");
+  for (const auto& t : mesh.triangles)
+    for (std::uint32_t i : t)
+      if (i >= mesh.positions.size()) throw InputError(path + ": triangle index out of range");
+}
+
+template <typename T> void put(std::string& out, T value) {
+  char bytes[sizeof(T)];
+  std::memcpy(bytes, &value, sizeof(T));
+  out.append(bytes, sizeof(T)); // little-endian hosts only (x86-64, aarch64)
+}
+
+std::string ply_bytes(const TriangleMesh& mesh) {
+  const bool normals = mesh.normals.size() == mesh.positions.size() && !mesh.positions.empty();
+  const bool velocity = mesh.velocities.size() == mesh.positions.size() && !mesh.positions.empty();
+  std::ostringstream header;
+  header << "ply\nformat binary_little_endian 1.0\ncomment tait surface, metres, Y-up\n"
+         << "element vertex " << mesh.positions.size() << "\n"
+         << "property float x\nproperty float y\nproperty float z\n";
+  if (normals) header << "property float nx\nproperty float ny\nproperty float nz\n";
+  if (velocity) header << "property float vx\nproperty float vy\nproperty float vz\n";
+  header << "element face " << mesh.triangles.size() << "\n"
+         << "property list uchar int vertex_indices\nend_header\n";
+  std::string out = header.str();
+  const std::size_t per_vertex = 4 * (3 + (normals ? 3 : 0) + (velocity ? 3 : 0));
+  out.reserve(out.size() + mesh.positions.size() * per_vertex + mesh.triangles.size() * 13);
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    for (int k = 0; k < 3; ++k)
+      put(out, static_cast<float>(mesh.positions[i][k]));
+    if (normals)
+      for (int k = 0; k < 3; ++k)
+        put(out, mesh.normals[i][k]);
+    if (velocity)
+      for (int k = 0; k < 3; ++k)
+        put(out, mesh.velocities[i][k]);
+  }
+  for (const auto& t : mesh.triangles) {
+    put(out, static_cast<std::uint8_t>(3));
+    for (int k = 0; k < 3; ++k)
+      put(out, static_cast<std::int32_t>(t[k]));
+  }
+  return out;
+}
+
+/// An aiScene holding one mesh (owned; aiScene's destructor frees the arrays).
+std::unique_ptr<aiScene> make_scene(const TriangleMesh& mesh, bool with_normals) {
+  auto scene = std::make_unique<aiScene>();
+  scene->mRootNode = new aiNode("tait_surface");
+  scene->mRootNode->mNumMeshes = 1;
+  scene->mRootNode->mMeshes = new unsigned int[1]{0};
+  scene->mNumMaterials = 1;
+  scene->mMaterials = new aiMaterial* [1] { new aiMaterial() };
+  aiString name("fluid");
+  scene->mMaterials[0]->AddProperty(&name, AI_MATKEY_NAME);
+  scene->mNumMeshes = 1;
+  scene->mMeshes = new aiMesh* [1] { new aiMesh() };
+  aiMesh* m = scene->mMeshes[0];
+  m->mName = "surface";
+  m->mMaterialIndex = 0;
+  m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
+  m->mNumVertices = static_cast<unsigned int>(mesh.positions.size());
+  m->mVertices = new aiVector3D[m->mNumVertices];
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i)
+    m->mVertices[i] = aiVector3D(static_cast<float>(mesh.positions[i][0]),
+                                 static_cast<float>(mesh.positions[i][1]),
+                                 static_cast<float>(mesh.positions[i][2]));
+  if (with_normals) {
+    m->mNormals = new aiVector3D[m->mNumVertices];
+    for (std::size_t i = 0; i < mesh.normals.size(); ++i)
+      m->mNormals[i] = aiVector3D(mesh.normals[i][0], mesh.normals[i][1], mesh.normals[i][2]);
+  }
+  m->mNumFaces = static_cast<unsigned int>(mesh.triangles.size());
+  m->mFaces = new aiFace[m->mNumFaces];
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    aiFace& face = m->mFaces[f];
+    face.mNumIndices = 3;
+    face.mIndices =
+        new unsigned int[3]{mesh.triangles[f][0], mesh.triangles[f][1], mesh.triangles[f][2]};
+  }
+  return scene;
+}
+
+const char* assimp_id(MeshFormat format) {
+  switch (format) {
+  case MeshFormat::obj:
+    return "objnomtl"; // one file, no .mtl beside it
+  case MeshFormat::glb:
+    return "glb2"; // "glb" writes glTF 1.0, which Blender rejects
+  case MeshFormat::stl:
+    return "stlb";
+  case MeshFormat::ply:
+    return "plyb";
+  }
+  return "glb2";
+}
+
+/// Property names in a PLY header (to report attributes assimp does not surface).
+std::vector<std::string> ply_vertex_properties(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<std::string> names;
+  std::string line;
+  bool in_vertex = false;
+  while (std::getline(in, line) && line.rfind("end_header", 0) != 0) {
+    std::istringstream words(line);
+    std::string word;
+    words >> word;
+    if (word == "element") {
+      std::string element;
+      words >> element;
+      in_vertex = element == "vertex";
+    } else if (word == "property" && in_vertex) {
+      std::string type, name;
+      words >> type >> name;
+      names.push_back(name);
+    }
+  }
+  return names;
+}
+
+} // namespace
+
+MeshFormat parse_mesh_format(const std::string& name) {
+  if (name == "ply") return MeshFormat::ply;
+  if (name == "obj") return MeshFormat::obj;
+  if (name == "glb") return MeshFormat::glb;
+  if (name == "stl") return MeshFormat::stl;
+  throw InputError("--format: unknown mesh format '" + name + "' (ply, obj, glb or stl)");
+}
+
+std::string mesh_format_extension(MeshFormat format) {
+  switch (format) {
+  case MeshFormat::ply:
+    return "ply";
+  case MeshFormat::obj:
+    return "obj";
+  case MeshFormat::glb:
+    return "glb";
+  case MeshFormat::stl:
+    return "stl";
+  }
+  return "glb";
+}
+
+void export_mesh(const std::string& path, const TriangleMesh& mesh, MeshFormat format) {
+  check_finite(mesh, path);
+  if (format == MeshFormat::ply) {
+    write_file_atomically(path, ply_bytes(mesh));
+    return;
+  }
+  const bool with_normals = mesh.normals.size() == mesh.positions.size() &&
+                            !mesh.positions.empty() && format != MeshFormat::stl;
+  std::unique_ptr<aiScene> scene = make_scene(mesh, with_normals);
+  write_atomically(path, [&](const std::string& temporary) {
+    Assimp::Exporter exporter;
+    if (exporter.Export(scene.get(), assimp_id(format), temporary) != aiReturn_SUCCESS)
+      throw RunError(path + ": cannot write mesh: " + exporter.GetErrorString());
+  });
+}
+
+MeshSummary summarize_mesh_file(const std::string& path) {
+  {
+    std::ifstream probe(path, std::ios::binary);
+    if (!probe) throw InputError(path + ": cannot open mesh file");
+  }
+  Assimp::Importer importer;
+  const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate);
+  if (!scene || !scene->mRootNode)
+    throw InputError(path + ": not a readable mesh file (" + importer.GetErrorString() + ")");
+
+  MeshSummary s;
+  TriangleMesh mesh;
+  // Weld by exact position: STL is a triangle soup and OBJ/glTF readers split vertices by
+  // normal; counts then match the mesh that was written.
+  struct Key {
+    float x, y, z;
+    bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+  };
+  struct Hash {
+    std::size_t operator()(const Key& k) const {
+      std::uint32_t a, b, c;
+      std::memcpy(&a, &k.x, 4);
+      std::memcpy(&b, &k.y, 4);
+      std::memcpy(&c, &k.z, 4);
+      return (static_cast<std::size_t>(a) * 73856093u) ^ (static_cast<std::size_t>(b) * 19349663u) ^
+             (static_cast<std::size_t>(c) * 83492791u);
+    }
+  };
+  std::unordered_map<Key, std::uint32_t, Hash> index;
+  bool any_normals = false, any_colors = false, any_uv = false;
+  for (unsigned int mi = 0; mi < scene->mNumMeshes; ++mi) {
+    const aiMesh* m = scene->mMeshes[mi];
+    any_normals = any_normals || m->HasNormals();
+    any_colors = any_colors || m->HasVertexColors(0);
+    any_uv = any_uv || m->HasTextureCoords(0);
+    std::vector<std::uint32_t> remap(m->mNumVertices);
+    for (unsigned int v = 0; v < m->mNumVertices; ++v) {
+      const Key key{m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z};
+      auto [it, inserted] = index.emplace(key, static_cast<std::uint32_t>(mesh.positions.size()));
+      if (inserted) mesh.positions.push_back({key.x, key.y, key.z});
+      remap[v] = it->second;
+    }
+    for (unsigned int f = 0; f < m->mNumFaces; ++f) {
+      const aiFace& face = m->mFaces[f];
+      if (face.mNumIndices != 3) continue; // points and lines are not surface
+      mesh.triangles.push_back(
+          {remap[face.mIndices[0]], remap[face.mIndices[1]], remap[face.mIndices[2]]});
+    }
+  }
+  const MeshMetrics metrics = compute_metrics(mesh);
+  s.vertices = metrics.vertices;
+  s.triangles = metrics.triangles;
+  s.closed = metrics.closed;
+  s.manifold = metrics.manifold;
+  s.components = metrics.components;
+  s.area = metrics.area;
+  s.volume = metrics.volume;
+  if (!mesh.positions.empty()) {
+    s.bounds_min = mesh.positions[0];
+    s.bounds_max = mesh.positions[0];
+    for (const auto& p : mesh.positions)
+      for (int k = 0; k < 3; ++k) {
+        s.bounds_min[k] = std::min(s.bounds_min[k], p[k]);
+        s.bounds_max[k] = std::max(s.bounds_max[k], p[k]);
+      }
+  }
+  s.has_normals = any_normals;
+  if (any_normals) s.vertex_attributes.push_back("normal");
+  const std::string ext = path.size() >= 4 ? path.substr(path.size() - 4) : std::string();
+  if (ext == ".ply" || ext == ".PLY") {
+    const auto names = ply_vertex_properties(path);
+    if (std::find(names.begin(), names.end(), "vx") != names.end())
+      s.vertex_attributes.push_back("velocity");
+  }
+  if (any_colors) s.vertex_attributes.push_back("color");
+  if (any_uv) s.vertex_attributes.push_back("texcoord");
+  return s;
+}
+
+} // namespace tait::reconstruct

@@ -1,0 +1,98 @@
+// Internals of the reconstruction: spatial sorting, per-particle kernels (isotropic or Yu & Turk
+// 2010 anisotropic) and the sparse colour-field rasterisation. Not a public header.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <openvdb/openvdb.h>
+
+namespace tait::reconstruct::detail {
+
+using Vec3f = std::array<float, 3>;
+
+/// Particles bucketed into cubic cells of edge `cell`, sorted by (cell key, particle index) so
+/// that every traversal has one fixed order whatever the thread count.
+class CellIndex {
+public:
+  /// `points` in any unit; `cell` in the same unit. Throws InputError if the points span more
+  /// than 2^21 cells along an axis.
+  CellIndex(const std::vector<Vec3f>& points, float cell);
+
+  /// Calls fn(j) for every point j whose cell may hold points within `radius` of p (rows of
+  /// cells farther than radius are skipped; the caller tests the distance). Order is fixed.
+  template <typename Fn> void for_each_candidate(const Vec3f& p, float radius, Fn&& fn) const;
+
+  /// As for_each_candidate, but fn(s) gets the slot s in the sorted order (order()[s] is the
+  /// point index), so callers can keep their data in sorted order for locality.
+  template <typename Fn> void for_each_slot(const Vec3f& p, float radius, Fn&& fn) const;
+
+  /// As for_each_slot, but calls fn(begin, end) once per row of cells with the contiguous slot
+  /// range [begin, end) of that row, for vectorisable inner loops.
+  template <typename Fn> void for_each_run(const Vec3f& p, float radius, Fn&& fn) const;
+
+  /// Calls fn(j) for every point in the cells from..to (inclusive, cell coordinates).
+  template <typename Fn>
+  void for_each_in_cells(const std::array<int, 3>& from, const std::array<int, 3>& to,
+                         Fn&& fn) const;
+
+  float cell() const { return cell_; }
+  const std::vector<std::uint32_t>& order() const { return order_; }
+  const std::vector<std::uint64_t>& keys() const { return keys_; }
+  const std::vector<std::uint32_t>& starts() const { return start_; }
+  std::array<int, 3> cell_of(const Vec3f& p) const;
+  std::uint64_t key(int x, int y, int z) const;
+  /// Cell coordinates of the k-th occupied cell (keys()[k]).
+  std::array<int, 3> cell_coords(std::size_t k) const {
+    const std::uint64_t key = keys_[k], mask = (1u << 21) - 1;
+    return {static_cast<int>(key & mask) + lo_[0], static_cast<int>((key >> 21) & mask) + lo_[1],
+            static_cast<int>(key >> 42) + lo_[2]};
+  }
+  /// Number of points in cell (x, y, z) (0 when empty or outside).
+  std::uint32_t cell_count(int x, int y, int z) const {
+    if (x < lo_[0] || y < lo_[1] || z < lo_[2] || x > hi_[0] || y > hi_[1] || z > hi_[2]) return 0;
+    const std::uint64_t k = key(x, y, z);
+    auto it = std::lower_bound(keys_.begin(), keys_.end(), k);
+    if (it == keys_.end() || *it != k) return 0;
+    const std::size_t i = static_cast<std::size_t>(it - keys_.begin());
+    return start_[i + 1] - start_[i];
+  }
+  std::array<int, 3> lo() const { return lo_; }
+  std::array<int, 3> hi() const { return hi_; }
+
+private:
+  float cell_;
+  std::array<int, 3> lo_{0, 0, 0}, hi_{-1, -1, -1};
+  std::vector<std::uint64_t> keys_;  // sorted unique cell keys
+  std::vector<std::uint32_t> start_; // keys_.size() + 1 offsets into order_
+  std::vector<std::uint32_t> order_; // point indices sorted by (cell key, index)
+};
+
+/// Kernels in local voxel units (voxel centres at integer coordinates): the contribution of
+/// kernel i at voxel x is amplitude[i] * P(q^2) with q^2 = (x - centre)^T M (x - centre),
+/// P(q^2) = (1 - q^2)^3 inside q^2 < 1 (poly6 shape, Mueller et al. 2003, eq. 20).
+struct KernelSet {
+  std::vector<Vec3f> centre;
+  std::vector<std::array<float, 6>> metric; ///< M = G^T G: xx, xy, xz, yy, yz, zz (1/voxel^2)
+  std::vector<float> amplitude;             ///< (m/rho) * sigma * det(G), dimensionless
+  std::vector<Vec3f> extent;                ///< half-extent of the ellipsoid's box, voxels
+  std::vector<Vec3f> velocity;              ///< m/s, empty when not interpolated
+};
+
+/// The rasterised field: c and (optionally) sum of kernel-weighted velocity, both in local
+/// voxel index space (identity transform).
+struct Field {
+  openvdb::FloatGrid::Ptr colour;
+  openvdb::Vec3SGrid::Ptr velocity; ///< null when the kernels carry no velocity
+  std::size_t active_voxels = 0;
+};
+
+/// Splats every kernel into a sparse grid, one 8^3 leaf at a time (a gather: each leaf sums the
+/// kernels that reach it in a fixed order, so the result does not depend on the thread count).
+Field rasterise(const KernelSet& kernels);
+
+} // namespace tait::reconstruct::detail
+
+#include "field_inl.h"

@@ -3,6 +3,9 @@ add_library(tait_pipeline STATIC
   common.cpp
   preview.cpp
   frames.cpp
+  stages.cpp
+  cmd_run.cpp
+  cmd_compare.cpp
   cmd_info.cpp
   cmd_export_particles.cpp
   cmd_simulate.cpp

@@ -85,11 +85,13 @@ Progress::~Progress() {
 }
 
 void Progress::phase(const std::string& name) {
+  std::lock_guard<std::mutex> lock(mutex_);
   phase_ = name;
   redraw(false);
 }
 
 void Progress::advance(std::size_t n) {
+  std::lock_guard<std::mutex> lock(mutex_);
   done_ += n;
   redraw(done_ == total_);
 }
@@ -113,6 +115,7 @@ void Progress::redraw(bool force) {
 }
 
 void Progress::finish(const std::string& extra) {
+  std::lock_guard<std::mutex> lock(mutex_);
   if (finished_ || quiet_) {
     finished_ = true;
     return;

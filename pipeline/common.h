@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -46,7 +47,8 @@ double seconds_since(std::chrono::steady_clock::time_point start);
 
 /// Progress of a long command. On a terminal (stderr is a TTY) it redraws one line with items
 /// done of total, rate, ETA and the current phase; otherwise it prints nothing until finish(),
-/// which prints one summary line. With quiet it prints nothing at all.
+/// which prints one summary line. With quiet it prints nothing at all. Thread-safe: `tait run`'s
+/// solver and mesher report to one line.
 class Progress {
 public:
   Progress(std::string label, std::size_t total, bool quiet);
@@ -65,7 +67,8 @@ public:
   bool interactive() const { return interactive_; }
 
 private:
-  void redraw(bool force);
+  void redraw(bool force); // with mutex_ held
+  std::mutex mutex_;
 
   std::string label_;
   std::size_t total_;
@@ -83,5 +86,7 @@ Command add_info_command(CLI::App& root);
 Command add_export_particles_command(CLI::App& root);
 Command add_simulate_command(CLI::App& root);
 Command add_reconstruct_command(CLI::App& root);
+Command add_run_command(CLI::App& root);
+Command add_compare_command(CLI::App& root);
 
 } // namespace tait::cli

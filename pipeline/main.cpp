@@ -12,10 +12,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("tait ") + TAIT_VERSION);
 
   std::vector<Command> commands = {
-      add_simulate_command(app),
-      add_reconstruct_command(app),
-      add_info_command(app),
-      add_export_particles_command(app),
+      add_simulate_command(app), add_reconstruct_command(app), add_run_command(app),
+      add_compare_command(app),  add_info_command(app),        add_export_particles_command(app),
   };
 
   try {

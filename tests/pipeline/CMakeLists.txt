@@ -6,3 +6,7 @@ tait_add_test(test_preview SOURCES test_preview.cpp LIBS tait_pipeline ZLIB::ZLI
 target_include_directories(test_preview PRIVATE ${PROJECT_SOURCE_DIR}/tests/cache)
 
 tait_add_test(test_batch SOURCES test_batch.cpp LIBS tait_pipeline util)
+
+tait_add_test(test_end_to_end SOURCES test_end_to_end.cpp LIBS tait_cache tait_reconstruct)
+add_dependencies(test_end_to_end tait)
+target_include_directories(test_end_to_end PRIVATE ${PROJECT_SOURCE_DIR}/tests/cache)

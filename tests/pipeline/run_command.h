@@ -22,10 +22,14 @@ inline std::string slurp(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-/// Runs `build/bin/tait ARGS` (ARGS already shell-quoted as needed), stdin from /dev/null.
-inline CommandResult run_tait(const std::string& args, const std::string& scratch) {
+/// Runs `build/bin/tait ARGS` (ARGS already shell-quoted as needed), stdin from /dev/null, with
+/// extra environment assignments `env` ("NAME=value ...") when given.
+inline CommandResult run_tait(const std::string& args, const std::string& scratch,
+                              const std::string& env = {}) {
   const std::string out = scratch + "/.stdout", err = scratch + "/.stderr";
-  const std::string command = std::string(TAIT_BINARY_DIR) + "/bin/tait " + args +
+  // exec: the shell becomes tait, so a signal that kills tait shows in the status.
+  const std::string command = "exec " + (env.empty() ? std::string() : "env " + env + " ") +
+                              std::string(TAIT_BINARY_DIR) + "/bin/tait " + args +
                               " < /dev/null > '" + out + "' 2> '" + err + "'";
   const int raw = std::system(command.c_str());
   CommandResult result;

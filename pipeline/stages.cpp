@@ -1,0 +1,127 @@
+#include "stages.h"
+
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "tait/cache/frame.h"
+#include "tait/errors.h"
+
+namespace tait::cli {
+
+namespace fs = std::filesystem;
+
+int frames_to_simulate(const sim::Scene& scene, int max_frames) {
+  const int all = scene.time.frame_count();
+  return max_frames > 0 ? std::min(all, max_frames) : all;
+}
+
+sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out, int max_frames,
+                                 const CommonOptions& common, Progress& progress,
+                                 const std::function<void(int, const std::string&)>& on_written) {
+  const auto start = std::chrono::steady_clock::now();
+  const int threads = active_threads();
+  const fs::path cache_dir = fs::path(out) / "cache";
+  std::error_code ec;
+  fs::create_directories(cache_dir, ec);
+  if (ec) throw RunError(cache_dir.string() + ": cannot create the output folder: " + ec.message());
+
+  sim::RunSettings settings;
+  settings.max_frames = frames_to_simulate(scene, max_frames);
+  sim::RunResult partial; // frames so far, for run.json after every frame
+  const std::string run_json = (cache_dir / "run.json").string();
+  std::size_t fluid = 0;
+  settings.on_frame = [&](const cache::ParticleFrame& frame, const sim::FrameRecord& record) {
+    const auto write_start = std::chrono::steady_clock::now();
+    const std::string path = (cache_dir / cache::frame_file_name(record.frame)).string();
+    cache::write_frame(path, frame);
+    sim::FrameRecord written = record;
+    written.wall_seconds += seconds_since(write_start);
+    partial.frames.push_back(written);
+    fluid = frame.size();
+    std::ostringstream phase;
+    phase << "frame " << record.frame << " t=" << record.time << " s, " << record.steps
+          << " steps, rho err " << 100 * record.stats.density_error_mean << "%";
+    progress.phase(phase.str());
+    progress.advance();
+    if (on_written) on_written(record.frame, path);
+  };
+  // The run's fixed facts (effects, particle counts, mass, stiffness) as soon as they are known,
+  // so a run.json written after a failure still has them.
+  settings.on_start = [&](const sim::RunResult& header) { partial = header; };
+  settings.on_warning = [&](const std::string& message) {
+    if (!common.quiet)
+      std::cerr << (progress.interactive() ? "\n" : "") << "tait: warning: " << scene.name << ": "
+                << message << "\n";
+  };
+
+  sim::RunResult result;
+  try {
+    result = sim::run_simulation(scene, settings);
+  } catch (...) {
+    // Keep a record of the frames that were written before the failure.
+    if (partial.effects.empty()) partial.effects = scene.effects.names();
+    if (partial.fluid_particles == 0) partial.fluid_particles = fluid;
+    partial.wall_seconds = seconds_since(start);
+    nlohmann::json doc = sim::run_report(scene, partial, threads);
+    doc["failed"] = true;
+    write_json_atomically(run_json, doc);
+    throw;
+  }
+  result.frames = partial.frames; // with the write time included
+  result.wall_seconds = seconds_since(start);
+  write_json_atomically(run_json, sim::run_report(scene, result, threads));
+  return result;
+}
+
+nlohmann::json mesh_frame_entry(const reconstruct::FrameOutcome& o) {
+  nlohmann::json j;
+  j["frame"] = o.job.frame;
+  j["input"] = o.job.input;
+  j["output"] = o.job.output;
+  j["particles"] = o.particles;
+  j["active_voxels"] = o.skipped ? nlohmann::json() : nlohmann::json(o.active_voxels);
+  j["vertices"] = o.metrics.vertices;
+  j["triangles"] = o.metrics.triangles;
+  j["closed"] = o.metrics.closed;
+  j["manifold"] = o.metrics.manifold;
+  j["components"] = o.metrics.components;
+  j["area"] = o.metrics.area;
+  j["volume"] = o.metrics.volume;
+  j["wall_seconds"] = o.wall_seconds;
+  j["skipped"] = o.skipped;
+  if (!o.skipped) {
+    j["seconds"] = {{"read", o.read_seconds},
+                    {"neighbours", o.seconds.neighbours},
+                    {"anisotropy", o.seconds.anisotropy},
+                    {"field", o.seconds.field},
+                    {"mesh", o.seconds.mesh},
+                    {"attributes", o.seconds.attributes},
+                    {"cleanup", o.seconds.cleanup},
+                    {"write", o.write_seconds}};
+  }
+  if (!o.job.field_output.empty()) j["field"] = o.job.field_output;
+  if (!o.warnings.empty()) j["warnings"] = o.warnings;
+  return j;
+}
+
+nlohmann::json mesh_report(const reconstruct::ReconstructionSettings& settings,
+                           const std::string& format, int threads, double wall_seconds,
+                           double spacing, const std::vector<reconstruct::FrameOutcome>& outcomes) {
+  nlohmann::json report;
+  report["kernel"] = settings.kernel;
+  const double voxel_spacings = reconstruct::effective_voxel_size(settings);
+  report["voxel_size_spacings"] = voxel_spacings;
+  report["support_radius_spacings"] = reconstruct::effective_support_radius(settings);
+  report["voxel_size"] = spacing > 0 ? nlohmann::json(voxel_spacings * spacing) : nullptr; // m
+  report["threads"] = threads;
+  report["format"] = format;
+  report["volume"] = settings.volume;
+  report["wall_seconds"] = wall_seconds;
+  report["frames"] = nlohmann::json::array();
+  for (const auto& o : outcomes)
+    report["frames"].push_back(mesh_frame_entry(o));
+  return report;
+}
+
+} // namespace tait::cli

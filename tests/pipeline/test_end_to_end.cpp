@@ -1,0 +1,189 @@
+// End to end on a tiny scene: simulate -> reconstruct -> compare, `tait run`, kill-and-resume of
+// a reconstruction batch, frame selection. Reports are checked against the files they describe.
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "run_command.h"
+#include "tait/cache/atomic_file.h"
+#include "tait/cache/frame.h"
+#include "tait/reconstruct/mesh_info.h"
+#include "test_support.h"
+
+namespace tait {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_tait;
+
+// A small dam break: about 1,000 particles, 7 frames (0.3 s at 20 fps), seconds to run.
+constexpr const char* kTinyScene = R"({
+  "name": "tiny_dam_break",
+  "description": "end-to-end test scene",
+  "container": {"min": [0, 0, 0], "max": [0.4, 0.3, 0.2]},
+  "particle_spacing": 0.02,
+  "fluid": [{"box": {"min": [0, 0, 0], "max": [0.2, 0.2, 0.2]}}],
+  "material": {"rest_density": 1000, "viscosity": 0.01, "density_error": 0.01, "exponent": 7},
+  "gravity": [0, -9.81, 0],
+  "effects": ["gravity", "pressure", "viscosity", "walls"],
+  "time": {"duration": 0.3, "fps": 20, "cfl": 0.4},
+  "reconstruction": {"kernel": "aniso", "voxel_size": 0.5, "format": "ply"}
+})";
+constexpr int kTinyFrames = 7;
+
+nlohmann::json read_json(const std::string& path) {
+  return nlohmann::json::parse(test::slurp(path));
+}
+
+std::set<std::string> files_in(const fs::path& dir, const std::string& extension) {
+  std::set<std::string> names;
+  if (!fs::is_directory(dir)) return names;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().extension() == extension) names.insert(entry.path().filename().string());
+  return names;
+}
+
+// Simulates the tiny scene once per test binary run into a shared folder.
+class EndToEnd : public ::testing::Test {
+protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::ScratchDir("end_to_end");
+    scene_ = dir_->file("tiny.json");
+    write_file_atomically(scene_, kTinyScene);
+    const auto result = run_tait("simulate '" + scene_ + "' -o '" + dir_->file("sim") + "' --quiet",
+                                 dir_->path().string());
+    ASSERT_EQ(result.status, 0) << result.err;
+    cache_ = dir_->file("sim/cache");
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  static test::ScratchDir* dir_;
+  static std::string scene_, cache_;
+};
+test::ScratchDir* EndToEnd::dir_ = nullptr;
+std::string EndToEnd::scene_, EndToEnd::cache_;
+
+TEST_F(EndToEnd, SimulateWritesEveryFrameAndARunReportThatAgrees) {
+  const auto frames = cache::list_frames(cache_);
+  ASSERT_EQ(frames.size(), static_cast<std::size_t>(kTinyFrames));
+  const auto report = read_json(cache_ + "/run.json");
+  ASSERT_EQ(report["frames"].size(), frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_EQ(report["frames"][i]["frame"].get<int>(), frames[i].first);
+    const auto [meta, count] = cache::read_frame_header(frames[i].second);
+    EXPECT_EQ(count, report["fluid_particles"].get<std::size_t>());
+    EXPECT_NEAR(meta.time, report["frames"][i]["time"].get<double>(), 1e-12);
+  }
+  for (const char* key :
+       {"scene", "effects", "fluid_particles", "boundary_particles", "threads", "wall_seconds"})
+    EXPECT_TRUE(report.contains(key)) << key;
+}
+
+TEST_F(EndToEnd, ReconstructAndCompareProduceEveryFileTheirReportsName) {
+  const std::string mesh = dir_->file("mesh");
+  auto result =
+      run_tait("reconstruct '" + cache_ + "' -o '" + mesh + "' --kernel aniso --format ply --quiet",
+               dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  const auto report = read_json(mesh + "/report.json");
+  ASSERT_EQ(report["frames"].size(), static_cast<std::size_t>(kTinyFrames));
+  EXPECT_EQ(files_in(mesh, ".ply").size(), static_cast<std::size_t>(kTinyFrames));
+  for (const auto& frame : report["frames"]) {
+    const std::string output = frame["output"].get<std::string>();
+    ASSERT_TRUE(fs::exists(output)) << output;
+    const auto summary = reconstruct::summarize_mesh_file(output);
+    EXPECT_EQ(summary.triangles, frame["triangles"].get<std::size_t>()) << output;
+    EXPECT_TRUE(frame["closed"].get<bool>()) << output;
+    EXPECT_GT(frame["volume"].get<double>(), 0.0) << output;
+  }
+
+  const std::string compare = dir_->file("compare");
+  result = run_tait("compare '" + cache_ + "/frame_00006.vdb' -o '" + compare + "' --quiet",
+                    dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  const auto metrics = read_json(compare + "/metrics.json");
+  for (const char* method : {"iso", "aniso", "openvdb"}) {
+    ASSERT_TRUE(metrics.contains(method)) << method;
+    const auto& m = metrics[method];
+    const std::string file = compare + "/" + m["mesh"].get<std::string>();
+    ASSERT_TRUE(fs::exists(file)) << file;
+    EXPECT_EQ(reconstruct::summarize_mesh_file(file).triangles, m["triangles"].get<std::size_t>());
+    for (const char* key :
+         {"seconds", "area", "volume", "volume_error", "smoothness", "closed", "manifold"})
+      EXPECT_TRUE(m.contains(key)) << method << "." << key;
+  }
+  EXPECT_EQ(metrics["distances"].size(), 3u);
+  EXPECT_TRUE(fs::exists(compare + "/preview.png"));
+  EXPECT_GT(fs::file_size(compare + "/preview.png"), 1000u);
+}
+
+TEST_F(EndToEnd, FrameRangesSelectExactlyTheFramesAskedFor) {
+  const std::string mesh = dir_->file("range");
+  auto result = run_tait("reconstruct '" + cache_ + "' -o '" + mesh +
+                             "' --kernel iso --format ply --frames 1:5:2 --quiet",
+                         dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  EXPECT_EQ(files_in(mesh, ".ply"),
+            (std::set<std::string>{"frame_00001.ply", "frame_00003.ply", "frame_00005.ply"}));
+  for (const char* bad : {"5:1", "2:4:0", "50:60", "x"}) {
+    result = run_tait("reconstruct '" + cache_ + "' -o '" + dir_->file("bad") + "' --frames " + bad,
+                      dir_->path().string());
+    EXPECT_EQ(result.status, 2) << bad << ": " << result.err;
+    EXPECT_EQ(test::line_count(result.err), 1) << bad << ": " << result.err;
+  }
+}
+
+TEST_F(EndToEnd, KilledBatchResumesToExactlyTheUninterruptedOutputs) {
+  const std::string whole = dir_->file("whole"), resumed = dir_->file("resumed");
+  auto result =
+      run_tait("reconstruct '" + cache_ + "' -o '" + whole + "' --kernel iso --format ply --quiet",
+               dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  // Killed with SIGKILL (no clean-up of any kind) right after its third mesh is published.
+  result = run_tait("reconstruct '" + cache_ + "' -o '" + resumed +
+                        "' --kernel iso --format ply --quiet",
+                    dir_->path().string(), "TAIT_FAULT_KILL_AFTER_FRAMES=3");
+  EXPECT_EQ(result.status, -1) << "the batch was not killed: " << result.err;
+  const auto partial = files_in(resumed, ".ply");
+  EXPECT_GE(partial.size(), 3u);
+  EXPECT_LT(partial.size(), static_cast<std::size_t>(kTinyFrames));
+  result = run_tait("reconstruct '" + cache_ + "' -o '" + resumed +
+                        "' --kernel iso --format ply --quiet",
+                    dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  const auto report = read_json(resumed + "/report.json");
+  std::size_t skipped = 0;
+  for (const auto& frame : report["frames"])
+    skipped += frame["skipped"].get<bool>();
+  EXPECT_EQ(skipped, partial.size());
+  ASSERT_EQ(files_in(resumed, ".ply"), files_in(whole, ".ply"));
+  for (const auto& name : files_in(whole, ".ply"))
+    EXPECT_EQ(test::slurp(whole + "/" + name), test::slurp(resumed + "/" + name)) << name;
+  // Nothing else is left behind (no temporary files from the killed run become outputs).
+  for (const auto& entry : fs::directory_iterator(resumed)) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_TRUE(name.rfind('.', 0) == 0 || name == "report.json" ||
+                entry.path().extension() == ".ply")
+        << name;
+  }
+}
+
+TEST_F(EndToEnd, RunSimulatesAndReconstructsAsTheSceneSays) {
+  const std::string out = dir_->file("run");
+  const auto result =
+      run_tait("run '" + scene_ + "' -o '" + out + "' --quiet", dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  EXPECT_EQ(cache::list_frames(out + "/cache").size(), static_cast<std::size_t>(kTinyFrames));
+  EXPECT_EQ(files_in(out + "/mesh", ".ply").size(), static_cast<std::size_t>(kTinyFrames));
+  const auto report = read_json(out + "/mesh/report.json");
+  EXPECT_EQ(report["kernel"].get<std::string>(), "aniso");
+  EXPECT_EQ(report["frames"].size(), static_cast<std::size_t>(kTinyFrames));
+  // The cache of `run` is the cache of `simulate`: same scene, same bytes.
+  for (const auto& [index, path] : cache::list_frames(cache_))
+    EXPECT_EQ(test::slurp(path), test::slurp(out + "/cache/" + cache::frame_file_name(index)));
+}
+
+} // namespace
+} // namespace tait

@@ -10,6 +10,7 @@
 #include <openvdb/tools/ParticlesToLevelSet.h>
 #include <openvdb/tools/VolumeToMesh.h>
 
+#include "polygons.h"
 #include "tait/errors.h"
 
 namespace tait::reconstruct {
@@ -99,21 +100,7 @@ SurfaceResult reconstruct_openvdb_surfacer(const cache::ParticleFrame& frame,
   std::vector<openvdb::Vec4I> quads;
   openvdb::tools::volumeToMesh(*grid, points, tris, quads, /*isovalue=*/0.0, /*adaptivity=*/0.0);
   TriangleMesh& mesh = result.mesh;
-  // OpenVDB winds its polygons clockwise seen from outside (the test checks the signed volume),
-  // so the order is reversed to counter-clockwise = outward; quads split along the shorter
-  // diagonal.
-  mesh.triangles.reserve(2 * quads.size() + tris.size());
-  for (const auto& q : quads) {
-    if ((points[q[0]] - points[q[2]]).lengthSqr() <= (points[q[1]] - points[q[3]]).lengthSqr()) {
-      mesh.triangles.push_back({q[0], q[2], q[1]});
-      mesh.triangles.push_back({q[0], q[3], q[2]});
-    } else {
-      mesh.triangles.push_back({q[0], q[3], q[1]});
-      mesh.triangles.push_back({q[1], q[3], q[2]});
-    }
-  }
-  for (const auto& t : tris)
-    mesh.triangles.push_back({t[0], t[2], t[1]});
+  detail::append_outward_triangles(points, quads, tris, mesh);
   // volumeToMesh can leave points no polygon uses; drop them so every vertex is on the surface.
   {
     std::vector<std::uint32_t> remap(points.size(), UINT32_MAX);

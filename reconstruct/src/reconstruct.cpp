@@ -22,6 +22,7 @@
 
 #include "cgal_mesh.h"
 #include "field.h"
+#include "polygons.h"
 #include "tait/cache/atomic_file.h"
 #include "tait/errors.h"
 
@@ -666,26 +667,6 @@ std::size_t set_anisotropic(detail::KernelSet& k, const ReconstructionSettings& 
 }
 
 /// Two triangles per quad, split along the shorter diagonal (better-shaped triangles).
-void triangulate(const std::vector<openvdb::Vec3s>& points,
-                 const std::vector<openvdb::Vec4I>& quads, const std::vector<openvdb::Vec3I>& tris,
-                 TriangleMesh& mesh) {
-  mesh.triangles.reserve(quads.size() * 2 + tris.size());
-  for (const auto& q : quads) {
-    const float d02 = (points[q[0]] - points[q[2]]).lengthSqr();
-    const float d13 = (points[q[1]] - points[q[3]]).lengthSqr();
-    // OpenVDB winds its polygons clockwise seen from the side where the field is below the
-    // isovalue (outside, for c); reversed here to counter-clockwise = outward.
-    if (d02 <= d13) {
-      mesh.triangles.push_back({q[0], q[2], q[1]});
-      mesh.triangles.push_back({q[0], q[3], q[2]});
-    } else {
-      mesh.triangles.push_back({q[0], q[3], q[1]});
-      mesh.triangles.push_back({q[1], q[3], q[2]});
-    }
-  }
-  for (const auto& t : tris)
-    mesh.triangles.push_back({t[0], t[2], t[1]});
-}
 
 /// True when some face has a repeated index or (near) zero area (local voxel units).
 bool has_degenerate_faces(const TriangleMesh& mesh) {
@@ -806,7 +787,7 @@ SurfaceResult reconstruct_surface(const cache::ParticleFrame& frame,
     mesh.positions.resize(points.size());
     for (std::size_t i = 0; i < points.size(); ++i)
       mesh.positions[i] = {points[i][0], points[i][1], points[i][2]};
-    triangulate(points, quads, tris, mesh);
+    detail::append_outward_triangles(points, quads, tris, mesh);
   }
   result.seconds.mesh = seconds(phase);
 

@@ -16,9 +16,11 @@ TEST(Cli, HelpListsEveryCommand) {
   test::ScratchDir dir("help");
   const auto result = run_tait("--help", dir.path().string());
   EXPECT_EQ(result.status, 0);
-  for (const char* command : {"simulate", "reconstruct", "info", "export-particles"})
+  for (const char* command :
+       {"simulate", "reconstruct", "run", "compare", "info", "export-particles"})
     EXPECT_NE(result.out.find(command), std::string::npos) << command;
-  for (const char* command : {"simulate", "reconstruct", "info", "export-particles"}) {
+  for (const char* command :
+       {"simulate", "reconstruct", "run", "compare", "info", "export-particles"}) {
     const auto sub = run_tait(std::string(command) + " --help", dir.path().string());
     EXPECT_EQ(sub.status, 0) << command;
     EXPECT_NE(sub.out.find("--threads"), std::string::npos) << command;

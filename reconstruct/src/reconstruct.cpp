@@ -313,7 +313,9 @@ std::size_t set_anisotropic(detail::KernelSet& k, const ReconstructionSettings& 
   const double h_vox = effective_support(s) / vs; // kernel support, voxels
   const double h_interior_vox = s.interior_support_radius / vs;
   const double full_count = lattice_count(r);
-  const auto [weight_ref, sigma_ref] = lattice_reference(r);
+  // A plain variable, not a structured binding: lambdas below capture it, which C++17 allows
+  // only for variables (clang rejects captured bindings).
+  const double sigma_ref = lattice_reference(r).second;
   // k_s in Yu & Turk's units: covariance (spacing^2) / (1400 sigma_ref), see the settings.
   constexpr double kPaperKs = 1400.0;
   const double ks = s.k_s / (kPaperKs * sigma_ref); // 1 / spacing^2

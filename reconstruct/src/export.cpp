@@ -191,53 +191,153 @@ void export_mesh(const std::string& path, const TriangleMesh& mesh, MeshFormat f
   });
 }
 
+bool host_little_endian() {
+  const std::uint16_t probe = 1;
+  unsigned char first;
+  std::memcpy(&first, &probe, 1);
+  return first == 1;
+}
+
+// Reads a binary little-endian PLY triangle mesh (what tait writes: scalar vertex properties,
+// faces as "list uchar int|uint"), welding nothing. False when the file has another layout, so
+// the caller falls back to assimp. assimp 5.2's binary PLY reader misreads some valid files
+// (face indices taken from the wrong bytes), so tait's own meshes are read here.
+bool read_binary_ply_mesh(const std::string& path, TriangleMesh& mesh, bool& normals) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  if (!std::getline(in, line) || line != "ply") return false;
+  std::size_t vertices = 0, faces = 0, stride = 0, x_at = 0;
+  bool little = false, in_vertex = false, in_face = false, face_ok = false, have_x = false;
+  int x_count = 0;
+  normals = false;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::string keyword;
+    words >> keyword;
+    if (keyword == "format") {
+      std::string format;
+      words >> format;
+      little = format == "binary_little_endian";
+    } else if (keyword == "element") {
+      std::string name;
+      std::size_t count = 0;
+      words >> name >> count;
+      in_vertex = name == "vertex";
+      in_face = name == "face";
+      if (in_vertex)
+        vertices = count;
+      else if (in_face)
+        faces = count;
+      else if (count > 0)
+        return false; // other elements: leave to assimp
+    } else if (keyword == "property") {
+      std::string type, name;
+      words >> type;
+      if (in_vertex) {
+        words >> name;
+        if (type != "float" && type != "float32") return false;
+        if (name == "x") {
+          x_at = stride;
+          have_x = true;
+        }
+        x_count += name == "x" || name == "y" || name == "z";
+        normals = normals || name == "nx";
+        stride += 4;
+      } else if (in_face) {
+        std::string count_type, index_type;
+        words >> count_type >> index_type >> name;
+        face_ok = type == "list" && (count_type == "uchar" || count_type == "uint8") &&
+                  (index_type == "int" || index_type == "uint" || index_type == "int32" ||
+                   index_type == "uint32");
+      }
+    } else if (keyword == "end_header") {
+      break;
+    }
+  }
+  if (!little || !have_x || x_count != 3 || x_at != 0 || (faces > 0 && !face_ok)) return false;
+  std::vector<char> vertex_bytes(vertices * stride);
+  if (!in.read(vertex_bytes.data(), static_cast<std::streamsize>(vertex_bytes.size())))
+    return false;
+  mesh.positions.resize(vertices);
+  for (std::size_t v = 0; v < vertices; ++v) {
+    float xyz[3];
+    std::memcpy(xyz, &vertex_bytes[v * stride], sizeof xyz);
+    mesh.positions[v] = {xyz[0], xyz[1], xyz[2]};
+  }
+  for (std::size_t f = 0; f < faces; ++f) {
+    unsigned char n = 0;
+    if (!in.read(reinterpret_cast<char*>(&n), 1)) return false;
+    std::vector<std::uint32_t> idx(n);
+    if (n > 0 && !in.read(reinterpret_cast<char*>(idx.data()), 4 * n)) return false;
+    for (std::uint32_t i : idx)
+      if (i >= vertices) return false;
+    for (unsigned k = 2; k < n; ++k)
+      mesh.triangles.push_back({idx[0], idx[k - 1], idx[k]});
+  }
+  return host_little_endian();
+}
+
 MeshSummary summarize_mesh_file(const std::string& path) {
   {
     std::ifstream probe(path, std::ios::binary);
     if (!probe) throw InputError(path + ": cannot open mesh file");
   }
-  Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate);
-  if (!scene || !scene->mRootNode)
-    throw InputError(path + ": not a readable mesh file (" + importer.GetErrorString() + ")");
-
   MeshSummary s;
   TriangleMesh mesh;
-  // Weld by exact position: STL is a triangle soup and OBJ/glTF readers split vertices by
-  // normal; counts then match the mesh that was written.
-  struct Key {
-    float x, y, z;
-    bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
-  };
-  struct Hash {
-    std::size_t operator()(const Key& k) const {
-      std::uint32_t a, b, c;
-      std::memcpy(&a, &k.x, 4);
-      std::memcpy(&b, &k.y, 4);
-      std::memcpy(&c, &k.z, 4);
-      return (static_cast<std::size_t>(a) * 73856093u) ^ (static_cast<std::size_t>(b) * 19349663u) ^
-             (static_cast<std::size_t>(c) * 83492791u);
-    }
-  };
-  std::unordered_map<Key, std::uint32_t, Hash> index;
   bool any_normals = false, any_colors = false, any_uv = false;
-  for (unsigned int mi = 0; mi < scene->mNumMeshes; ++mi) {
-    const aiMesh* m = scene->mMeshes[mi];
-    any_normals = any_normals || m->HasNormals();
-    any_colors = any_colors || m->HasVertexColors(0);
-    any_uv = any_uv || m->HasTextureCoords(0);
-    std::vector<std::uint32_t> remap(m->mNumVertices);
-    for (unsigned int v = 0; v < m->mNumVertices; ++v) {
-      const Key key{m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z};
-      auto [it, inserted] = index.emplace(key, static_cast<std::uint32_t>(mesh.positions.size()));
-      if (inserted) mesh.positions.push_back({key.x, key.y, key.z});
-      remap[v] = it->second;
-    }
-    for (unsigned int f = 0; f < m->mNumFaces; ++f) {
-      const aiFace& face = m->mFaces[f];
-      if (face.mNumIndices != 3) continue; // points and lines are not surface
-      mesh.triangles.push_back(
-          {remap[face.mIndices[0]], remap[face.mIndices[1]], remap[face.mIndices[2]]});
+  const bool own_ply = read_binary_ply_mesh(path, mesh, any_normals);
+  if (!own_ply) {
+    mesh = TriangleMesh{};
+    any_normals = false;
+    Assimp::Importer importer;
+    // No post-processing: assimp 5.2's aiProcess_Triangulate crashes on some valid all-triangle
+    // PLY files (seen on tait's own meshes); polygons are fanned into triangles below instead.
+    const aiScene* scene = importer.ReadFile(path, 0);
+    if (!scene || !scene->mRootNode)
+      throw InputError(path + ": not a readable mesh file (" + importer.GetErrorString() + ")");
+
+    // Weld by exact position: STL is a triangle soup and OBJ/glTF readers split vertices by
+    // normal; counts then match the mesh that was written.
+    struct Key {
+      float x, y, z;
+      bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+    };
+    struct Hash {
+      std::size_t operator()(const Key& k) const {
+        std::uint32_t a, b, c;
+        std::memcpy(&a, &k.x, 4);
+        std::memcpy(&b, &k.y, 4);
+        std::memcpy(&c, &k.z, 4);
+        return (static_cast<std::size_t>(a) * 73856093u) ^
+               (static_cast<std::size_t>(b) * 19349663u) ^
+               (static_cast<std::size_t>(c) * 83492791u);
+      }
+    };
+    std::unordered_map<Key, std::uint32_t, Hash> index;
+    for (unsigned int mi = 0; mi < scene->mNumMeshes; ++mi) {
+      const aiMesh* m = scene->mMeshes[mi];
+      any_normals = any_normals || m->HasNormals();
+      any_colors = any_colors || m->HasVertexColors(0);
+      any_uv = any_uv || m->HasTextureCoords(0);
+      std::vector<std::uint32_t> remap(m->mNumVertices);
+      for (unsigned int v = 0; v < m->mNumVertices; ++v) {
+        const Key key{m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z};
+        auto [it, inserted] = index.emplace(key, static_cast<std::uint32_t>(mesh.positions.size()));
+        if (inserted) mesh.positions.push_back({key.x, key.y, key.z});
+        remap[v] = it->second;
+      }
+      for (unsigned int f = 0; f < m->mNumFaces; ++f) {
+        const aiFace& face = m->mFaces[f];
+        for (unsigned int k = 0; k < face.mNumIndices; ++k)
+          if (face.mIndices[k] >= m->mNumVertices)
+            throw InputError(path + ": face " + std::to_string(f) + " names vertex " +
+                             std::to_string(face.mIndices[k]) + " of " +
+                             std::to_string(m->mNumVertices));
+        // Points and lines are not surface; polygons (quads from other tools) become a fan.
+        for (unsigned int k = 2; k < face.mNumIndices; ++k)
+          mesh.triangles.push_back(
+              {remap[face.mIndices[0]], remap[face.mIndices[k - 1]], remap[face.mIndices[k]]});
+      }
     }
   }
   const MeshMetrics metrics = compute_metrics(mesh);

@@ -264,3 +264,19 @@ TEST(Cache, VdbPrintListsTheFile) {
 
 } // namespace
 } // namespace tait
+
+namespace tait {
+namespace {
+
+// Inputs the fuzzer (scripts/fuzz) found; each must stay a clean InputError.
+TEST(CacheFuzzFindings, DamagedBloscSizeIsAnInputError) {
+  // A cache whose blosc block header claims 0x62d000136400 bytes: OpenVDB would allocate that
+  // much from the damaged size.
+  const std::string path =
+      std::string(TAIT_SOURCE_DIR) + "/tests/data/fuzz/cache_reader_huge_blosc_size.vdb";
+  ASSERT_TRUE(std::filesystem::exists(path));
+  EXPECT_THROW(cache::read_frame(path), InputError);
+}
+
+} // namespace
+} // namespace tait

@@ -451,8 +451,8 @@ void write_frame(const std::string& path, const ParticleFrame& frame,
       [&](const std::string& temporary) {
         try {
           openvdb::io::File file(temporary);
-          // Blosc (LZ4) when OpenVDB has it: several times faster than zlib for a few percent
-          // more bytes, and frames are written once per simulated frame on the solver's path.
+          // Blosc when OpenVDB has it (the codec it uses for point attributes, chosen for
+          // speed on the solver's path; not yet measured against zlib here), zlib otherwise.
           file.setCompression(openvdb::io::Archive::hasBloscCompression()
                                   ? openvdb::io::COMPRESS_BLOSC
                                   : openvdb::io::COMPRESS_ZIP);

@@ -46,7 +46,9 @@ struct InitialState {
 };
 
 /// Local origin of a scene: the container's min corner.
-inline Vec3 local_origin(const Scene& s) { return s.container_min; }
+inline Vec3 local_origin(const Scene& s) {
+  return s.container_min;
+}
 
 /// Fluid lattice (spacing s, first point s/2 inside the container's min corner) clipped to the
 /// fluid blocks, and the container walls sampled evenly (spacing <= s, corners included).
@@ -99,6 +101,10 @@ inline constexpr unsigned kPairMasks = 16u;
 // Particles per TBB task in the particle loops: large enough to amortise scheduling, small
 // enough (~40 tasks at 16k particles) to balance two to a few dozen threads.
 inline constexpr std::size_t kGrain = 256;
+// Candidates per block of the lane-blocked pair loops: 32 bytes of lanes (8 floats, 4
+// doubles), one AVX register or two SSE registers; rows hold ~20 candidates, so wider blocks
+// would waste most lanes of a row's last block.
+template <typename Real> inline constexpr int kPairLanes = static_cast<int>(32 / sizeof(Real));
 // Fixed block size of the deterministic reductions (the split tree depends only on n).
 inline constexpr std::size_t kReduceGrain = 2048;
 // Grid cells allowed per particle before cells grow beyond the support radius: the cell tables
@@ -121,13 +127,15 @@ public:
     mu_ = m.viscosity;
     alpha_ = m.artificial_viscosity;
     c_ = scene_.effects.has(Effect::pressure) ? m.speed_of_sound : 0.0;
-    for (int a = 0; a < 3; ++a) extent_[a] = state.extent[a];
+    for (int a = 0; a < 3; ++a)
+      extent_[a] = state.extent[a];
     pair_mask_ = (scene_.effects.has(Effect::pressure) ? kPressureBit : 0u) |
                  (scene_.effects.has(Effect::viscosity) ? kViscosityBit : 0u) |
                  (scene_.effects.has(Effect::artificial_viscosity) ? kArtificialBit : 0u) |
                  (scene_.effects.has(Effect::walls) ? kWallsBit : 0u);
     gravity_on_ = scene_.effects.has(Effect::gravity);
-    for (int a = 0; a < 3; ++a) g_[a] = gravity_on_ ? Real(scene_.gravity[a]) : Real(0);
+    for (int a = 0; a < 3; ++a)
+      g_[a] = gravity_on_ ? Real(scene_.gravity[a]) : Real(0);
 
     // Initial mass: an interior particle of the lattice has density exactly rho0 (Akinci et al.
     // 2012 and Ihmsen et al. 2014 choose m = rho0 V; here V = 1 / sum_lattice W, the lattice
@@ -160,8 +168,8 @@ public:
         ++report.dt_floor_hits;
         if (!warned && warning_) {
           std::ostringstream msg;
-          msg << "time step at its floor time.dt_min = " << scene_.time.dt_min << " s at t = "
-              << time_ << " s (step " << steps_
+          msg << "time step at its floor time.dt_min = " << scene_.time.dt_min
+              << " s at t = " << time_ << " s (step " << steps_
               << "); the scene is too stiff or the fluid is blowing up";
           warning_(msg.str());
         }
@@ -309,30 +317,38 @@ public:
     });
   }
   std::vector<Vec3> velocities() const override {
-    return by_id3([&](std::size_t i) { return Vec3{double(vx_[i]), double(vy_[i]), double(vz_[i])}; });
+    return by_id3([&](std::size_t i) {
+      return Vec3{double(vx_[i]), double(vy_[i]), double(vz_[i])};
+    });
   }
   std::vector<Vec3> accelerations() const override {
-    return by_id3([&](std::size_t i) { return Vec3{double(ax_[i]), double(ay_[i]), double(az_[i])}; });
+    return by_id3([&](std::size_t i) {
+      return Vec3{double(ax_[i]), double(ay_[i]), double(az_[i])};
+    });
   }
   std::vector<double> densities() const override {
     std::vector<double> out(n_);
-    for (std::size_t i = 0; i < n_; ++i) out[id_[i]] = rho_[i];
+    for (std::size_t i = 0; i < n_; ++i)
+      out[id_[i]] = rho_[i];
     return out;
   }
   std::vector<double> pressures() const override {
     std::vector<double> out(n_);
-    for (std::size_t i = 0; i < n_; ++i) out[id_[i]] = pressure_of(i);
+    for (std::size_t i = 0; i < n_; ++i)
+      out[id_[i]] = pressure_of(i);
     return out;
   }
   std::vector<Vec3> boundary_positions() const override {
     std::vector<Vec3> out(nb_);
     for (std::size_t b = 0; b < nb_; ++b)
-      out[b] = {origin_[0] + double(bx_[b]), origin_[1] + double(by_[b]), origin_[2] + double(bz_[b])};
+      out[b] = {origin_[0] + double(bx_[b]), origin_[1] + double(by_[b]),
+                origin_[2] + double(bz_[b])};
     return out;
   }
   std::vector<double> boundary_volumes() const override {
     std::vector<double> out(nb_);
-    for (std::size_t b = 0; b < nb_; ++b) out[b] = double(bpsi_[b]) / rho0_;
+    for (std::size_t b = 0; b < nb_; ++b)
+      out[b] = double(bpsi_[b]) / rho0_;
     return out;
   }
 
@@ -340,7 +356,8 @@ public:
                      const std::vector<Vec3>& velocities) override {
     std::vector<Vec3> local(positions.size());
     for (std::size_t i = 0; i < positions.size(); ++i)
-      for (int a = 0; a < 3; ++a) local[i][a] = positions[i][a] - origin_[a];
+      for (int a = 0; a < 3; ++a)
+        local[i][a] = positions[i][a] - origin_[a];
     load_fluid(local, velocities);
   }
 
@@ -353,9 +370,7 @@ private:
                : double(cubic_.density(Real(r2), std::sqrt(Real(r2))));
   }
 
-  std::array<Real, 3> grid_lower() const {
-    return {Real(-2 * H_), Real(-2 * H_), Real(-2 * H_)};
-  }
+  std::array<Real, 3> grid_lower() const { return {Real(-2 * H_), Real(-2 * H_), Real(-2 * H_)}; }
   std::array<Real, 3> grid_upper() const {
     return {Real(extent_[0] + 2 * H_), Real(extent_[1] + 2 * H_), Real(extent_[2] + 2 * H_)};
   }
@@ -395,8 +410,8 @@ private:
   void load_fluid(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities) {
     n_ = positions.size();
     unsigned stagger = 0;
-    for (Column<Real>* c : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &rho_, &pterm_,
-                            &inv_rho_, &scratch_})
+    for (Column<Real>* c :
+         {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &rho_, &pterm_, &inv_rho_, &scratch_})
       c->allocate(n_, stagger++);
     id_.allocate(n_, stagger++);
     iscratch_.allocate(n_, stagger++);
@@ -439,7 +454,8 @@ private:
     // Force criterion (Monaghan 1992 eq. 4.11): dt <= 0.25 sqrt(h / a_max).
     if (amax > 0) consider(t.force_factor * std::sqrt(h_ / amax), StepLimit::force);
     // Viscous limit (Monaghan 1992, Morris et al. 1997 eq. 23): dt <= 0.125 h^2 / nu.
-    if (pair_mask_ & kViscosityBit) consider(t.viscous_factor * h_ * h_ * rho0_ / mu_, StepLimit::viscous);
+    if (pair_mask_ & kViscosityBit)
+      consider(t.viscous_factor * h_ * h_ * rho0_ / mu_, StepLimit::viscous);
     if (dt < t.dt_min) dt = t.dt_min, limit = StepLimit::floor;
     return dt;
   }
@@ -555,16 +571,21 @@ private:
     auto check = [](Real v) { return !std::isfinite(v); };
     for (std::size_t i = 0; i < n_; ++i) {
       const char* q = nullptr;
-      if (check(x_[i]) || check(y_[i]) || check(z_[i])) q = "position";
-      else if (check(vx_[i]) || check(vy_[i]) || check(vz_[i])) q = "velocity";
-      else if (check(rho_[i])) q = "density";
-      else if (check(pterm_[i])) q = "pressure";
-      else if (check(ax_[i]) || check(ay_[i]) || check(az_[i])) q = "acceleration";
+      if (check(x_[i]) || check(y_[i]) || check(z_[i]))
+        q = "position";
+      else if (check(vx_[i]) || check(vy_[i]) || check(vz_[i]))
+        q = "velocity";
+      else if (check(rho_[i]))
+        q = "density";
+      else if (check(pterm_[i]))
+        q = "pressure";
+      else if (check(ax_[i]) || check(ay_[i]) || check(az_[i]))
+        q = "acceleration";
       if (q && (worst == n_ || id_[i] < id_[worst])) worst = i, quantity = q;
     }
     std::ostringstream msg;
-    msg << "scene " << scene_.name << ": step " << steps_ << " (t = " << time_
-        << " s): particle " << (worst < n_ ? id_[worst] : -1) << ": " << quantity
+    msg << "scene " << scene_.name << ": step " << steps_ << " (t = " << time_ << " s): particle "
+        << (worst < n_ ? id_[worst] : -1) << ": " << quantity
         << " is not finite (NaN or infinity); the simulation stopped, no frame after the last "
            "good one was written";
     throw RunError(msg.str());
@@ -578,7 +599,8 @@ private:
 
   template <class F> std::vector<Vec3> by_id3(F&& f) const {
     std::vector<Vec3> out(n_);
-    for (std::size_t i = 0; i < n_; ++i) out[id_[i]] = f(i);
+    for (std::size_t i = 0; i < n_; ++i)
+      out[id_[i]] = f(i);
     return out;
   }
 
@@ -591,7 +613,8 @@ private:
                           keys_[i] = grid_.key_of(x_[i], y_[i], z_[i]);
                       });
     grid_.sort(keys_.data(), n_, order_.data());
-    for (Column<Real>* c : {&x_, &y_, &z_, &vx_, &vy_, &vz_}) gather(*c, scratch_);
+    for (Column<Real>* c : {&x_, &y_, &z_, &vx_, &vy_, &vz_})
+      gather(*c, scratch_);
     gather(id_, iscratch_);
     grid_.attach(x_.data(), y_.data(), z_.data(), Real(H_));
   }
@@ -602,7 +625,8 @@ private:
     T* __restrict dst = scratch.data();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, kGrain * 8),
                       [&](const tbb::blocked_range<std::size_t>& r) {
-                        for (std::size_t i = r.begin(); i != r.end(); ++i) dst[i] = src[order[i]];
+                        for (std::size_t i = r.begin(); i != r.end(); ++i)
+                          dst[i] = src[order[i]];
                       });
     // The scratch becomes the column; the old column is the next scratch (same stagger kept
     // per role is not needed: both were allocated with distinct page offsets).
@@ -612,13 +636,17 @@ private:
   // ---------------------------------------------------------------------------------------
   // Passes
   void evaluate_forces() {
-    if (scene_.solver.kernel == KernelFamily::muller) evaluate(muller_);
-    else evaluate(cubic_);
+    if (scene_.solver.kernel == KernelFamily::muller)
+      evaluate(muller_);
+    else
+      evaluate(cubic_);
   }
 
   template <class K> void evaluate(const K& kernels) {
-    if (pair_mask_ & kWallsBit) density_pass<K, true>(kernels);
-    else density_pass<K, false>(kernels);
+    if (pair_mask_ & kWallsBit)
+      density_pass<K, true>(kernels);
+    else
+      density_pass<K, false>(kernels);
     // One dispatch per step to the pair loop compiled for exactly this effect set.
     if (scene_.solver.pressure_form == PressureForm::average)
       (this->*force_table<K, PressureForm::average>()[pair_mask_])(kernels);
@@ -632,7 +660,8 @@ private:
   static std::array<ForcePass<K>, kPairMasks> make_force_table(std::index_sequence<M...>) {
     return {{&SolverCore::template force_pass<K, static_cast<unsigned>(M), F>...}};
   }
-  template <class K, PressureForm F> static const std::array<ForcePass<K>, kPairMasks>& force_table() {
+  template <class K, PressureForm F>
+  static const std::array<ForcePass<K>, kPairMasks>& force_table() {
     static const std::array<ForcePass<K>, kPairMasks> table =
         make_force_table<K, F>(std::make_index_sequence<kPairMasks>{});
     return table;
@@ -661,67 +690,95 @@ private:
     return Real(p);
   }
 
-  // Each pair loop runs over one contiguous candidate range and is marked `omp simd
-  // reduction`: without fast-math the compiler may not otherwise reorder a floating-point sum,
-  // and a plain `sum += term` loop vectorises only the terms and then adds the lanes one by
-  // one. The reduction order the vectoriser picks depends only on the range (its length and
-  // start), never on the thread that runs it, so results stay bit-identical for any number of
-  // threads (they may differ in the last bits between builds for different instruction sets).
-  // Only -fopenmp-simd is used: no OpenMP runtime, no threads other than TBB's.
+  // Lane-blocked pair loops. Each candidate row (a contiguous range of sorted indices, see
+  // NeighbourGrid) is walked in blocks of kL candidates; lane l of every block adds into its
+  // own partial sum acc[l], which lives across all rows of the particle, and the kL partial
+  // sums are added once per particle in a fixed order (lane_sum). The last block of a row
+  // reads up to kL - 1 entries past the row (the columns carry zeroed padding) and masks
+  // them with a select, so there is no scalar remainder loop and no horizontal reduction per
+  // row: rows hold only ~20 candidates, and per-row `omp simd reduction` epilogues cost about
+  // as much as the pair terms. The summation order depends only on the particle's candidate
+  // rows, never on the thread, so results are bit-identical for any number of threads (they
+  // may differ in the last bits between builds for different instruction sets). Only
+  // -fopenmp-simd is used: no OpenMP runtime, no threads other than TBB's.
+  static constexpr int kL = kPairLanes<Real>;
+  static Real lane_sum(const Real (&acc)[kL]) {
+    Real s = 0;
+    for (int l = 0; l < kL; ++l)
+      s += acc[l];
+    return s;
+  }
 
   template <class K, bool kWalls> void density_pass(const K& kernels) {
     const Real m = Real(mass_);
     const bool weighted = scene_.solver.pressure_form == PressureForm::density_weighted;
+    const Real radius = Real(H_);
     std::atomic<std::uint64_t> pairs{0};
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, n_, kGrain), [&](const tbb::blocked_range<std::size_t>& r) {
-          const Real* __restrict X = x_.data();
-          const Real* __restrict Y = y_.data();
-          const Real* __restrict Z = z_.data();
-          const Real* __restrict BX = bx_.data();
-          const Real* __restrict BY = by_.data();
-          const Real* __restrict BZ = bz_.data();
-          const Real* __restrict BPSI = bpsi_.data();
-          std::uint64_t local_pairs = 0;
-          for (std::size_t i = r.begin(); i != r.end(); ++i) {
-            const Real xi = X[i], yi = Y[i], zi = Z[i];
-            Real fluid = 0;
-            // Density by summation, self term included (Mueller et al. 2003 eq. 3).
-            grid_.for_each_candidate_range(xi, yi, zi, [&](std::uint32_t b, std::uint32_t e) {
-              local_pairs += e - b;
-              Real sum = 0;
-#pragma omp simd reduction(+ : sum)
-              for (std::uint32_t j = b; j < e; ++j) {
-                const Real dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
-                const Real r2 = dx * dx + dy * dy + dz * dz;
-                sum += kernels.density(r2, std::sqrt(r2));
-              }
-              fluid += sum;
-            });
-            Real rho = m * fluid;
-            if constexpr (kWalls) {
-              // Boundary contribution, Akinci et al. 2012 eq. 6: sum_b psi_b W_ib.
-              Real boundary = 0;
-              bgrid_.for_each_candidate_range(xi, yi, zi, [&](std::uint32_t b, std::uint32_t e) {
-                local_pairs += e - b;
-                Real sum = 0;
-#pragma omp simd reduction(+ : sum)
-                for (std::uint32_t j = b; j < e; ++j) {
-                  const Real dx = xi - BX[j], dy = yi - BY[j], dz = zi - BZ[j];
-                  const Real r2 = dx * dx + dy * dy + dz * dz;
-                  sum += BPSI[j] * kernels.density(r2, std::sqrt(r2));
-                }
-                boundary += sum;
-              });
-              rho += boundary;
-            }
-            rho_[i] = rho;
-            inv_rho_[i] = Real(1) / rho;
-            const Real p = tait_pressure(rho);
-            pterm_[i] = weighted ? p / (rho * rho) : p;
-          }
-          pairs += local_pairs;
-        });
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, kGrain),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        const Real* __restrict X = x_.data();
+                        const Real* __restrict Y = y_.data();
+                        const Real* __restrict Z = z_.data();
+                        const Real* __restrict BX = bx_.data();
+                        const Real* __restrict BY = by_.data();
+                        const Real* __restrict BZ = bz_.data();
+                        const Real* __restrict BPSI = bpsi_.data();
+                        std::uint64_t local_pairs = 0;
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                          const Real xi = X[i], yi = Y[i], zi = Z[i];
+                          // Density by summation, self term included (Mueller et al. 2003 eq. 3).
+                          alignas(64) Real fluid[kL] = {};
+                          {
+                            typename NeighbourGrid<Real>::CandidateRows rows;
+                            grid_.candidate_rows(xi, yi, zi, radius, rows);
+                            for (int k = 0; k < rows.count; ++k) {
+                              const std::uint32_t b = rows.begin[k], e = rows.end[k];
+                              local_pairs += e - b;
+                              for (std::uint32_t j0 = b; j0 < e; j0 += kL) {
+                                const int live = static_cast<int>(e - j0);
+#pragma omp simd
+                                for (int l = 0; l < kL; ++l) {
+                                  const std::size_t j = std::size_t(j0) + std::size_t(l);
+                                  const Real dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
+                                  const Real r2 = dx * dx + dy * dy + dz * dz;
+                                  const Real w = kernels.density(r2, std::sqrt(r2));
+                                  fluid[l] += l < live ? w : Real(0);
+                                }
+                              }
+                            }
+                          }
+                          Real rho = m * lane_sum(fluid);
+                          if constexpr (kWalls) {
+                            // Boundary contribution, Akinci et al. 2012 eq. 6: sum_b psi_b W_ib.
+                            alignas(64) Real boundary[kL] = {};
+                            {
+                              typename NeighbourGrid<Real>::CandidateRows rows;
+                              bgrid_.candidate_rows(xi, yi, zi, radius, rows);
+                              for (int k = 0; k < rows.count; ++k) {
+                                const std::uint32_t b = rows.begin[k], e = rows.end[k];
+                                local_pairs += e - b;
+                                for (std::uint32_t j0 = b; j0 < e; j0 += kL) {
+                                  const int live = static_cast<int>(e - j0);
+#pragma omp simd
+                                  for (int l = 0; l < kL; ++l) {
+                                    const std::size_t j = std::size_t(j0) + std::size_t(l);
+                                    const Real dx = xi - BX[j], dy = yi - BY[j], dz = zi - BZ[j];
+                                    const Real r2 = dx * dx + dy * dy + dz * dz;
+                                    const Real w = BPSI[j] * kernels.density(r2, std::sqrt(r2));
+                                    boundary[l] += l < live ? w : Real(0);
+                                  }
+                                }
+                              }
+                            }
+                            rho += lane_sum(boundary);
+                          }
+                          rho_[i] = rho;
+                          inv_rho_[i] = Real(1) / rho;
+                          const Real p = tait_pressure(rho);
+                          pterm_[i] = weighted ? p / (rho * rho) : p;
+                        }
+                        pairs += local_pairs;
+                      });
     counters_.density_pairs += pairs.load();
   }
 
@@ -739,9 +796,11 @@ private:
     const Real alpha_c_h = Real(alpha_ * c_ * h_);
     const Real gx = g_[0], gy = g_[1], gz = g_[2];
     const bool gravity = gravity_on_;
+    const Real radius = Real(H_);
     std::atomic<std::uint64_t> pairs_fluid{0}, pairs_boundary{0};
     tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, n_, kGrain), [&](const tbb::blocked_range<std::size_t>& r) {
+        tbb::blocked_range<std::size_t>(0, n_, kGrain),
+        [&](const tbb::blocked_range<std::size_t>& r) {
           const Real* __restrict X = x_.data();
           const Real* __restrict Y = y_.data();
           const Real* __restrict Z = z_.data();
@@ -760,64 +819,94 @@ private:
             const Real xi = X[i], yi = Y[i], zi = Z[i];
             const Real vxi = VX[i], vyi = VY[i], vzi = VZ[i];
             const Real pi = P[i], rhoi = RHO[i], inv_rhoi = IR[i];
-            Real pax = 0, pay = 0, paz = 0; // pressure sums
-            Real vax = 0, vay = 0, vaz = 0; // viscosity sums
-            Real aax = 0, aay = 0, aaz = 0; // artificial viscosity sums
-            grid_.for_each_candidate_range(xi, yi, zi, [&](std::uint32_t b, std::uint32_t e) {
-              local_fluid += e - b;
-              Real spx = 0, spy = 0, spz = 0, svx = 0, svy = 0, svz = 0, sax = 0, say = 0, saz = 0;
-#pragma omp simd reduction(+ : spx, spy, spz, svx, svy, svz, sax, say, saz)
-              for (std::uint32_t j = b; j < e; ++j) {
-                const Real dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
-                const Real r2 = dx * dx + dy * dy + dz * dz;
-                const Real rr = std::sqrt(r2);
-                if constexpr (kGradient) {
-                  const Real g = kernels.gradient_factor(r2, rr);
-                  if constexpr (kPressure) {
-                    // density_weighted: (p_i/rho_i^2 + p_j/rho_j^2) (Monaghan 1992 eq. 3.3);
-                    // average: (p_i + p_j)/2 * 1/rho_j (lecture; Mueller et al. 2003 eq. 10).
-                    Real t;
-                    if constexpr (F == PressureForm::density_weighted) t = (pi + P[j]) * g;
-                    else t = (pi + P[j]) * IR[j] * g;
-                    spx += t * dx, spy += t * dy, spz += t * dz;
+            // Per-lane partial sums (pressure, viscosity, artificial viscosity, walls).
+            alignas(64) Real spx[kL] = {}, spy[kL] = {}, spz[kL] = {};
+            alignas(64) Real svx[kL] = {}, svy[kL] = {}, svz[kL] = {};
+            alignas(64) Real sax[kL] = {}, say[kL] = {}, saz[kL] = {};
+            {
+              typename NeighbourGrid<Real>::CandidateRows rows;
+              grid_.candidate_rows(xi, yi, zi, radius, rows);
+              for (int k = 0; k < rows.count; ++k) {
+                const std::uint32_t b = rows.begin[k], e = rows.end[k];
+                local_fluid += e - b;
+                for (std::uint32_t j0 = b; j0 < e; j0 += kL) {
+                  const int live = static_cast<int>(e - j0);
+#pragma omp simd
+                  for (int l = 0; l < kL; ++l) {
+                    const std::size_t j = std::size_t(j0) + std::size_t(l);
+                    const bool in = l < live;
+                    const Real dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
+                    const Real r2 = dx * dx + dy * dy + dz * dz;
+                    const Real rr = std::sqrt(r2);
+                    (void)in, (void)rr;
+                    if constexpr (kGradient) {
+                      const Real g = kernels.gradient_factor(r2, rr);
+                      if constexpr (kPressure) {
+                        // density_weighted: (p_i/rho_i^2 + p_j/rho_j^2) (Monaghan 1992 eq. 3.3);
+                        // average: (p_i + p_j)/2 * 1/rho_j (lecture; Mueller et al. 2003 eq. 10).
+                        Real t;
+                        if constexpr (F == PressureForm::density_weighted)
+                          t = (pi + P[j]) * g;
+                        else
+                          t = (pi + P[j]) * IR[j] * g;
+                        t = in ? t : Real(0);
+                        spx[l] += t * dx, spy[l] += t * dy, spz[l] += t * dz;
+                      }
+                      if constexpr (kArtificial) {
+                        // Monaghan 1992 eq. 4.1 (beta = 0): Pi_ij = -alpha c h (v_ij.x_ij) /
+                        // (rho_ij (r^2 + 0.01 h^2)) for approaching pairs, 0 otherwise.
+                        const Real vr =
+                            (vxi - VX[j]) * dx + (vyi - VY[j]) * dy + (vzi - VZ[j]) * dz;
+                        const Real pij =
+                            -alpha_c_h * vr * Real(2) / ((rhoi + RHO[j]) * (r2 + eps2));
+                        const Real t = (in && vr < Real(0) ? pij : Real(0)) * g;
+                        sax[l] += t * dx, say[l] += t * dy, saz[l] += t * dz;
+                      }
+                    }
+                    if constexpr (kViscosity) {
+                      // mu lap(v) in the (v_j - v_i) form (lecture; Mueller et al. 2003 eq. 14).
+                      const Real lap = kernels.laplacian(r2, rr) * IR[j];
+                      const Real t = in ? lap : Real(0);
+                      svx[l] += (VX[j] - vxi) * t, svy[l] += (VY[j] - vyi) * t,
+                          svz[l] += (VZ[j] - vzi) * t;
+                    }
                   }
-                  if constexpr (kArtificial) {
-                    // Monaghan 1992 eq. 4.1 (beta = 0): Pi_ij = -alpha c h (v_ij.x_ij) /
-                    // (rho_ij (r^2 + 0.01 h^2)) for approaching pairs, 0 otherwise.
-                    const Real vr = (vxi - VX[j]) * dx + (vyi - VY[j]) * dy + (vzi - VZ[j]) * dz;
-                    const Real pij = -alpha_c_h * vr * Real(2) / ((rhoi + RHO[j]) * (r2 + eps2));
-                    const Real t = (vr < Real(0) ? pij : Real(0)) * g;
-                    sax += t * dx, say += t * dy, saz += t * dz;
-                  }
-                }
-                if constexpr (kViscosity) {
-                  // mu lap(v) in the (v_j - v_i) form (lecture; Mueller et al. 2003 eq. 14).
-                  const Real t = kernels.laplacian(r2, rr) * IR[j];
-                  svx += (VX[j] - vxi) * t, svy += (VY[j] - vyi) * t, svz += (VZ[j] - vzi) * t;
                 }
               }
-              pax += spx, pay += spy, paz += spz;
-              vax += svx, vay += svy, vaz += svz;
-              aax += sax, aay += say, aaz += saz;
-            });
+            }
+            const Real pax = lane_sum(spx), pay = lane_sum(spy), paz = lane_sum(spz);
+            const Real vax = lane_sum(svx), vay = lane_sum(svy), vaz = lane_sum(svz);
+            const Real aax = lane_sum(sax), aay = lane_sum(say), aaz = lane_sum(saz);
+            (void)pax, (void)pay, (void)paz, (void)vax, (void)vay, (void)vaz;
+            (void)aax, (void)aay, (void)aaz;
             Real bax = 0, bay = 0, baz = 0;
             if constexpr (kWalls && kPressure) {
               // Akinci et al. 2012 eq. 10: a_i -= sum_b psi_b p_i/rho_i^2 grad W_ib (the fluid
               // particle's own pressure acts on the wall). Full mirroring of the density-
               // weighted pair term (twice this) was measured unstable at rest: the hydrostatic
               // tank test never settles (KE stays at 40% of its peak, densities -10%).
-              bgrid_.for_each_candidate_range(xi, yi, zi, [&](std::uint32_t b, std::uint32_t e) {
-                local_boundary += e - b;
-                Real sx = 0, sy = 0, sz = 0;
-#pragma omp simd reduction(+ : sx, sy, sz)
-                for (std::uint32_t j = b; j < e; ++j) {
-                  const Real dx = xi - BX[j], dy = yi - BY[j], dz = zi - BZ[j];
-                  const Real r2 = dx * dx + dy * dy + dz * dz;
-                  const Real t = BPSI[j] * kernels.gradient_factor(r2, std::sqrt(r2));
-                  sx += t * dx, sy += t * dy, sz += t * dz;
+              alignas(64) Real sx[kL] = {}, sy[kL] = {}, sz[kL] = {};
+              {
+                typename NeighbourGrid<Real>::CandidateRows rows;
+                bgrid_.candidate_rows(xi, yi, zi, radius, rows);
+                for (int k = 0; k < rows.count; ++k) {
+                  const std::uint32_t b = rows.begin[k], e = rows.end[k];
+                  local_boundary += e - b;
+                  for (std::uint32_t j0 = b; j0 < e; j0 += kL) {
+                    const int live = static_cast<int>(e - j0);
+#pragma omp simd
+                    for (int l = 0; l < kL; ++l) {
+                      const std::size_t j = std::size_t(j0) + std::size_t(l);
+                      const Real dx = xi - BX[j], dy = yi - BY[j], dz = zi - BZ[j];
+                      const Real r2 = dx * dx + dy * dy + dz * dz;
+                      const Real w = BPSI[j] * kernels.gradient_factor(r2, std::sqrt(r2));
+                      const Real t = l < live ? w : Real(0);
+                      sx[l] += t * dx, sy[l] += t * dy, sz[l] += t * dz;
+                    }
+                  }
                 }
-                bax += sx, bay += sy, baz += sz;
-              });
+              }
+              bax = lane_sum(sx), bay = lane_sum(sy), baz = lane_sum(sz);
             }
             Real axi = 0, ayi = 0, azi = 0;
             if constexpr (kPressure) {

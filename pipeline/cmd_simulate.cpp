@@ -22,6 +22,7 @@ struct SimulateOptions {
   std::string scene;
   std::string out;
   int frames = 0;
+  bool resume = false;
   CommonOptions common;
 };
 
@@ -33,8 +34,8 @@ int run_simulate(const SimulateOptions& options) {
   Progress progress("simulate " + scene.name,
                     static_cast<std::size_t>(frames_to_simulate(scene, options.frames)),
                     options.common.quiet);
-  const sim::RunResult result =
-      simulate_to_cache(scene, options.out, options.frames, options.common, progress, {});
+  const sim::RunResult result = simulate_to_cache(scene, options.out, options.frames,
+                                                  options.common, progress, {}, options.resume);
 
   std::ostringstream extra;
   std::uint64_t steps = 0;
@@ -64,6 +65,9 @@ Command add_simulate_command(CLI::App& root) {
   app->add_option("--frames", options->frames,
                   "stop after N frames (frame 0 is the initial state); default all")
       ->check(CLI::NonNegativeNumber);
+  app->add_flag("--resume", options->resume,
+                "continue a killed run from OUT/cache/checkpoint.tait (after its last whole "
+                "frame); the caches come out bit-identical to an uninterrupted run");
   add_common_options(app, options->common);
   return {app, [options]() -> int { return run_simulate(*options); }};
 }

@@ -1,5 +1,7 @@
 #include "stages.h"
 
+#include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -7,9 +9,19 @@
 #include "tait/cache/frame.h"
 #include "tait/errors.h"
 
+#include <unistd.h>
+
 namespace tait::cli {
 
 namespace fs = std::filesystem;
+
+namespace {
+// A fault-injection count from the environment (-1 when unset).
+long fault_count(const char* name) {
+  const char* value = std::getenv(name);
+  return value ? std::strtol(value, nullptr, 10) : -1;
+}
+} // namespace
 
 int frames_to_simulate(const sim::Scene& scene, int max_frames) {
   const int all = scene.time.frame_count();
@@ -18,7 +30,8 @@ int frames_to_simulate(const sim::Scene& scene, int max_frames) {
 
 sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out, int max_frames,
                                  const CommonOptions& common, Progress& progress,
-                                 const std::function<void(int, const std::string&)>& on_written) {
+                                 const std::function<void(int, const std::string&)>& on_written,
+                                 bool resume) {
   const auto start = std::chrono::steady_clock::now();
   const int threads = active_threads();
   const fs::path cache_dir = fs::path(out) / "cache";
@@ -31,6 +44,12 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
   sim::RunResult partial; // frames so far, for run.json after every frame
   const std::string run_json = (cache_dir / "run.json").string();
   std::size_t fluid = 0;
+  // Fault injection for the kill-and-resume tests: SIGKILL (no clean-up at all) right after
+  // the N-th frame file is published (before its checkpoint), or right after the N-th
+  // checkpoint.
+  const long kill_after_frames = fault_count("TAIT_FAULT_KILL_AFTER_FRAMES");
+  const long kill_after_checkpoints = fault_count("TAIT_FAULT_KILL_AFTER_CHECKPOINTS");
+  long frames_published = 0, checkpoints_published = 0;
   settings.on_frame = [&](const cache::ParticleFrame& frame, const sim::FrameRecord& record) {
     const auto write_start = std::chrono::steady_clock::now();
     const std::string path = (cache_dir / cache::frame_file_name(record.frame)).string();
@@ -45,10 +64,40 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
     progress.phase(phase.str());
     progress.advance();
     if (on_written) on_written(record.frame, path);
+    if (++frames_published == kill_after_frames) ::kill(::getpid(), SIGKILL);
   };
   // The run's fixed facts (effects, particle counts, mass, stiffness) as soon as they are known,
   // so a run.json written after a failure still has them.
-  settings.on_start = [&](const sim::RunResult& header) { partial = header; };
+  settings.on_start = [&](const sim::RunResult& header) {
+    const std::vector<sim::FrameRecord> done = partial.frames;
+    partial = header;
+    partial.frames = done;
+  };
+  const std::string checkpoint = (cache_dir / kCheckpointFile).string();
+  settings.on_checkpoint = [&](const sim::FrameRecord& record, const std::vector<char>& state,
+                               const std::vector<sim::FrameRecord>& records) {
+    // The records carry the write time of the frames (partial), not the solver's own.
+    std::vector<sim::FrameRecord> written(partial.frames.begin(), partial.frames.end());
+    (void)records;
+    sim::write_checkpoint_file(checkpoint, record, state, written);
+    if (++checkpoints_published == kill_after_checkpoints) ::kill(::getpid(), SIGKILL);
+  };
+  int resumed_from = -1;
+  if (resume && fs::exists(checkpoint)) {
+    sim::ResumePoint point = sim::read_checkpoint_file(checkpoint);
+    // Every frame up to the checkpoint's must still be there, or the cache is not whole.
+    for (int f = 0; f <= point.frame; ++f) {
+      const fs::path frame_path = cache_dir / cache::frame_file_name(f);
+      if (!fs::exists(frame_path))
+        throw InputError(checkpoint + ": frame " + std::to_string(f) + " (" + frame_path.string() +
+                         ") is missing; rerun without --resume");
+    }
+    partial.frames = point.records;
+    resumed_from = point.frame;
+    for (int f = 0; f <= std::min(point.frame, settings.max_frames - 1); ++f)
+      progress.advance();
+    settings.resume = std::move(point);
+  }
   settings.on_warning = [&](const std::string& message) {
     if (!common.quiet)
       std::cerr << (progress.interactive() ? "\n" : "") << "tait: warning: " << scene.name << ": "
@@ -57,7 +106,13 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
 
   sim::RunResult result;
   try {
-    result = sim::run_simulation(scene, settings);
+    try {
+      result = sim::run_simulation(scene, settings);
+    } catch (const InputError& e) {
+      // A checkpoint that does not fit the scene: name the file.
+      if (resumed_from >= 0) throw InputError(checkpoint + ": " + e.what());
+      throw;
+    }
   } catch (...) {
     // Keep a record of the frames that were written before the failure.
     if (partial.effects.empty()) partial.effects = scene.effects.names();
@@ -70,7 +125,9 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
   }
   result.frames = partial.frames; // with the write time included
   result.wall_seconds = seconds_since(start);
-  write_json_atomically(run_json, sim::run_report(scene, result, threads));
+  nlohmann::json doc = sim::run_report(scene, result, threads);
+  if (resumed_from >= 0) doc["resumed_after_frame"] = resumed_from;
+  write_json_atomically(run_json, doc);
   return result;
 }
 

@@ -20,9 +20,17 @@ namespace tait::cli {
 /// (rewritten after every frame, so a killed run still has its record). `max_frames` 0 = the
 /// scene's frames. `on_written(frame, path)` is called after each frame file is in place.
 /// Progress advances once per frame. Returns the run's result (run.json's contents).
+/// After every frame the solver state goes to OUT/cache/checkpoint.tait (atomically, after the
+/// frame file); with `resume`, a run finds it there and continues after its frame, so a killed
+/// run's rerun writes the same bytes an uninterrupted run would have (frames it finds already
+/// written are not delivered to on_written again).
 sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out, int max_frames,
                                  const CommonOptions& common, Progress& progress,
-                                 const std::function<void(int, const std::string&)>& on_written);
+                                 const std::function<void(int, const std::string&)>& on_written,
+                                 bool resume = false);
+
+/// File name of the simulation checkpoint inside a cache folder.
+inline constexpr const char* kCheckpointFile = "checkpoint.tait";
 
 /// Frames `simulate_to_cache` will produce for `max_frames` (0 = all of the scene's).
 int frames_to_simulate(const sim::Scene& scene, int max_frames);

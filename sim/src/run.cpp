@@ -3,6 +3,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <fstream>
+
+#include "tait/cache/atomic_file.h"
+#include "tait/errors.h"
 
 namespace tait::sim {
 
@@ -30,8 +34,14 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
 
   int frames = scene.time.frame_count();
   if (settings.max_frames > 0) frames = std::min(frames, settings.max_frames);
+  int first = 0;
+  if (settings.resume.frame >= 0) {
+    solver.restore(settings.resume.state);
+    result.frames = settings.resume.records;
+    first = settings.resume.frame + 1;
+  }
   cache::ParticleFrame frame;
-  for (int f = 0; f < frames; ++f) {
+  for (int f = first; f < frames; ++f) {
     FrameRecord record;
     record.frame = f;
     // Frame times are computed from the index, never accumulated, so they land exactly.
@@ -52,11 +62,107 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
     solver.fill_frame(frame, f);
     if (settings.on_frame) settings.on_frame(frame, record);
     result.frames.push_back(record);
+    if (settings.on_checkpoint) settings.on_checkpoint(record, solver.checkpoint(), result.frames);
     frame_start = std::chrono::steady_clock::now();
   }
   result.counters = solver.counters();
   result.wall_seconds = seconds_since(run_start);
   return result;
+}
+
+nlohmann::json frame_record_json(const FrameRecord& r) {
+  nlohmann::json f;
+  f["frame"] = r.frame;
+  f["time"] = r.time;
+  f["steps"] = r.steps;
+  f["dt_min"] = r.dt_min;
+  f["dt_max"] = r.dt_max;
+  f["dt_limit"] = r.dt_limit;
+  f["dt_floor_hits"] = r.dt_floor_hits;
+  f["density_error_mean"] = r.stats.density_error_mean;
+  f["density_error_max"] = r.stats.density_error_max;
+  f["density_ratio_min"] = r.stats.density_ratio_min;
+  f["max_speed"] = r.stats.max_speed;
+  f["kinetic_energy"] = r.stats.kinetic_energy;
+  f["potential_energy"] = r.stats.potential_energy;
+  f["momentum"] = r.stats.momentum;
+  f["escaped"] = r.stats.escaped;
+  f["wall_clamps"] = r.wall_clamps;
+  f["wall_seconds"] = r.wall_seconds;
+  return f;
+}
+
+FrameRecord frame_record_from_json(const nlohmann::json& f) {
+  FrameRecord r;
+  r.frame = f.at("frame").get<int>();
+  r.time = f.at("time").get<double>();
+  r.stats.time = r.time;
+  r.steps = f.at("steps").get<std::uint64_t>();
+  r.dt_min = f.at("dt_min").get<double>();
+  r.dt_max = f.at("dt_max").get<double>();
+  r.dt_limit = f.at("dt_limit").get<std::string>();
+  r.dt_floor_hits = f.at("dt_floor_hits").get<std::uint64_t>();
+  r.stats.density_error_mean = f.at("density_error_mean").get<double>();
+  r.stats.density_error_max = f.at("density_error_max").get<double>();
+  r.stats.density_ratio_min = f.at("density_ratio_min").get<double>();
+  r.stats.max_speed = f.at("max_speed").get<double>();
+  r.stats.kinetic_energy = f.at("kinetic_energy").get<double>();
+  r.stats.potential_energy = f.at("potential_energy").get<double>();
+  r.stats.momentum = f.at("momentum").get<std::array<double, 3>>();
+  r.stats.escaped = f.at("escaped").get<std::size_t>();
+  r.wall_clamps = f.at("wall_clamps").get<std::uint64_t>();
+  r.wall_seconds = f.at("wall_seconds").get<double>();
+  return r;
+}
+
+namespace {
+// First line of a checkpoint file; the state bytes follow the newline.
+constexpr const char* kCheckpointFormat = "tait-checkpoint-1";
+} // namespace
+
+void write_checkpoint_file(const std::string& path, const FrameRecord& record,
+                           const std::vector<char>& state,
+                           const std::vector<FrameRecord>& records) {
+  nlohmann::json header;
+  header["format"] = kCheckpointFormat;
+  header["frame"] = record.frame;
+  header["time"] = record.time;
+  header["state_bytes"] = state.size();
+  nlohmann::json list = nlohmann::json::array();
+  for (const FrameRecord& r : records)
+    list.push_back(frame_record_json(r));
+  header["records"] = list;
+  std::string contents = header.dump();
+  contents += '\n';
+  contents.append(state.begin(), state.end());
+  write_file_atomically(path, contents);
+}
+
+ResumePoint read_checkpoint_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open the checkpoint");
+  std::string line;
+  if (!std::getline(in, line)) throw InputError(path + ": empty checkpoint");
+  ResumePoint point;
+  try {
+    const nlohmann::json header = nlohmann::json::parse(line);
+    if (header.at("format").get<std::string>() != kCheckpointFormat)
+      throw InputError(path + ": format: not " + std::string(kCheckpointFormat));
+    point.frame = header.at("frame").get<int>();
+    const std::size_t bytes = header.at("state_bytes").get<std::size_t>();
+    for (const nlohmann::json& r : header.at("records"))
+      point.records.push_back(frame_record_from_json(r));
+    if (point.records.size() != static_cast<std::size_t>(point.frame) + 1)
+      throw InputError(path + ": records: " + std::to_string(point.records.size()) +
+                       " records for frame " + std::to_string(point.frame));
+    point.state.resize(bytes);
+    in.read(point.state.data(), static_cast<std::streamsize>(bytes));
+    if (static_cast<std::size_t>(in.gcount()) != bytes || in.peek() != EOF)
+      throw InputError(path + ": state: truncated or oversized checkpoint");
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path + ": header: " + e.what());
+  }
+  return point;
 }
 
 nlohmann::json run_report(const Scene& scene, const RunResult& result, int threads) {
@@ -76,8 +182,7 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
   doc["kernel"] = scene.solver.kernel == KernelFamily::muller ? "muller" : "cubic_spline";
   doc["pressure_force"] =
       scene.solver.pressure_form == PressureForm::average ? "average" : "density_weighted";
-  doc["precision"] =
-      scene.solver.precision == Precision::double_precision ? "double" : "float";
+  doc["precision"] = scene.solver.precision == Precision::double_precision ? "double" : "float";
   doc["stiffness"] = result.stiffness;
   doc["stiffness_source"] = scene.material.stiffness_source;
   doc["speed_of_sound"] = result.speed_of_sound;
@@ -95,24 +200,7 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
   json frames = json::array();
   for (const FrameRecord& r : result.frames) {
     total_steps += r.steps;
-    json f;
-    f["frame"] = r.frame;
-    f["time"] = r.time;
-    f["steps"] = r.steps;
-    f["dt_min"] = r.dt_min;
-    f["dt_max"] = r.dt_max;
-    f["dt_limit"] = r.dt_limit;
-    f["dt_floor_hits"] = r.dt_floor_hits;
-    f["density_error_mean"] = r.stats.density_error_mean;
-    f["density_error_max"] = r.stats.density_error_max;
-    f["density_ratio_min"] = r.stats.density_ratio_min;
-    f["max_speed"] = r.stats.max_speed;
-    f["kinetic_energy"] = r.stats.kinetic_energy;
-    f["potential_energy"] = r.stats.potential_energy;
-    f["escaped"] = r.stats.escaped;
-    f["wall_clamps"] = r.wall_clamps;
-    f["wall_seconds"] = r.wall_seconds;
-    frames.push_back(f);
+    frames.push_back(frame_record_json(r));
   }
   doc["steps"] = total_steps;
   doc["frames"] = frames;

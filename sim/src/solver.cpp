@@ -11,18 +11,25 @@ namespace tait::sim {
 std::size_t effect_index(Effect e) {
   unsigned bits = static_cast<unsigned>(e);
   std::size_t index = 0;
-  while (bits > 1) bits >>= 1, ++index;
+  while (bits > 1)
+    bits >>= 1, ++index;
   return index;
 }
 
 const char* step_limit_name(StepLimit limit) {
   switch (limit) {
-  case StepLimit::cfl: return "cfl";
-  case StepLimit::force: return "force";
-  case StepLimit::viscous: return "viscous";
-  case StepLimit::dt_max: return "dt_max";
-  case StepLimit::frame: return "frame";
-  case StepLimit::floor: return "floor";
+  case StepLimit::cfl:
+    return "cfl";
+  case StepLimit::force:
+    return "force";
+  case StepLimit::viscous:
+    return "viscous";
+  case StepLimit::dt_max:
+    return "dt_max";
+  case StepLimit::frame:
+    return "frame";
+  case StepLimit::floor:
+    return "floor";
   }
   return "?";
 }
@@ -99,8 +106,10 @@ InitialState sample_scene(const Scene& scene) {
     for (int a = 0; a < 3; ++a) {
       const double bmin = b.shape == FluidBlock::Shape::box ? b.min[a] : b.center[a] - b.radius;
       const double bmax = b.shape == FluidBlock::Shape::box ? b.max[a] : b.center[a] + b.radius;
-      lo[a] = std::min(lo[a], std::max(0, static_cast<int>(std::floor((bmin - origin[a] - gap) / s - 1))));
-      hi[a] = std::max(hi[a], std::min(count[a], static_cast<int>(std::ceil((bmax - origin[a] - gap) / s + 1))));
+      lo[a] = std::min(lo[a],
+                       std::max(0, static_cast<int>(std::floor((bmin - origin[a] - gap) / s - 1))));
+      hi[a] = std::max(
+          hi[a], std::min(count[a], static_cast<int>(std::ceil((bmax - origin[a] - gap) / s + 1))));
     }
   }
   for (int k = lo[2]; k < hi[2]; ++k)
@@ -127,7 +136,8 @@ InitialState sample_scene(const Scene& scene) {
                      std::to_string(s) + " m, starting " + std::to_string(gap) +
                      " m inside the walls); make them larger or the spacing smaller");
 
-  for (int a = 0; a < 3; ++a) state.extent[a] = extent[a];
+  for (int a = 0; a < 3; ++a)
+    state.extent[a] = extent[a];
   if (walls) {
     // The max faces snap inward onto the lattice: each lies `gap` beyond the last lattice layer
     // (moving by less than one spacing), so a fluid that fills the container up to a max face
@@ -146,8 +156,7 @@ InitialState sample_scene(const Scene& scene) {
     for (int k = 0; k <= n[2]; ++k)
       for (int j = 0; j <= n[1]; ++j)
         for (int i = 0; i <= n[0]; ++i) {
-          const bool surface =
-              i == 0 || j == 0 || k == 0 || i == n[0] || j == n[1] || k == n[2];
+          const bool surface = i == 0 || j == 0 || k == 0 || i == n[0] || j == n[1] || k == n[2];
           if (surface) state.boundary.push_back({i * step[0], j * step[1], k * step[2]});
         }
   }
@@ -164,35 +173,86 @@ Solver::~Solver() = default;
 Solver::Solver(Solver&&) noexcept = default;
 Solver& Solver::operator=(Solver&&) noexcept = default;
 
-AdvanceReport Solver::advance_to(double time) { return impl_->advance_to(time); }
-double Solver::step(double max_dt) { return impl_->step(max_dt); }
-double Solver::time() const { return impl_->time(); }
-std::uint64_t Solver::steps() const { return impl_->steps(); }
-const WorkCounters& Solver::counters() const { return impl_->counters(); }
-StateStats Solver::stats() const { return impl_->stats(); }
-std::size_t Solver::fluid_count() const { return impl_->fluid_count(); }
-std::size_t Solver::boundary_count() const { return impl_->boundary_count(); }
-double Solver::particle_mass() const { return impl_->particle_mass(); }
-double Solver::support_radius() const { return impl_->support_radius(); }
-double Solver::speed_of_sound() const { return impl_->speed_of_sound(); }
-const Scene& Solver::scene() const { return impl_->scene(); }
-std::size_t Solver::memory_bytes() const { return impl_->memory_bytes(); }
-std::string Solver::kernel_name() const { return impl_->kernel_name(); }
+AdvanceReport Solver::advance_to(double time) {
+  return impl_->advance_to(time);
+}
+double Solver::step(double max_dt) {
+  return impl_->step(max_dt);
+}
+double Solver::time() const {
+  return impl_->time();
+}
+std::uint64_t Solver::steps() const {
+  return impl_->steps();
+}
+const WorkCounters& Solver::counters() const {
+  return impl_->counters();
+}
+StateStats Solver::stats() const {
+  return impl_->stats();
+}
+std::size_t Solver::fluid_count() const {
+  return impl_->fluid_count();
+}
+std::size_t Solver::boundary_count() const {
+  return impl_->boundary_count();
+}
+double Solver::particle_mass() const {
+  return impl_->particle_mass();
+}
+double Solver::support_radius() const {
+  return impl_->support_radius();
+}
+double Solver::speed_of_sound() const {
+  return impl_->speed_of_sound();
+}
+const Scene& Solver::scene() const {
+  return impl_->scene();
+}
+std::size_t Solver::memory_bytes() const {
+  return impl_->memory_bytes();
+}
+std::string Solver::kernel_name() const {
+  return impl_->kernel_name();
+}
 void Solver::fill_frame(cache::ParticleFrame& frame, int index) const {
   impl_->fill_frame(frame, index);
 }
-std::vector<Vec3> Solver::positions() const { return impl_->positions(); }
-std::vector<Vec3> Solver::velocities() const { return impl_->velocities(); }
-std::vector<Vec3> Solver::accelerations() const { return impl_->accelerations(); }
-std::vector<double> Solver::densities() const { return impl_->densities(); }
-std::vector<double> Solver::pressures() const { return impl_->pressures(); }
-std::vector<Vec3> Solver::boundary_positions() const { return impl_->boundary_positions(); }
-std::vector<double> Solver::boundary_volumes() const { return impl_->boundary_volumes(); }
-void Solver::set_particles(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities) {
+std::vector<Vec3> Solver::positions() const {
+  return impl_->positions();
+}
+std::vector<Vec3> Solver::velocities() const {
+  return impl_->velocities();
+}
+std::vector<Vec3> Solver::accelerations() const {
+  return impl_->accelerations();
+}
+std::vector<double> Solver::densities() const {
+  return impl_->densities();
+}
+std::vector<double> Solver::pressures() const {
+  return impl_->pressures();
+}
+std::vector<Vec3> Solver::boundary_positions() const {
+  return impl_->boundary_positions();
+}
+std::vector<double> Solver::boundary_volumes() const {
+  return impl_->boundary_volumes();
+}
+void Solver::set_particles(const std::vector<Vec3>& positions,
+                           const std::vector<Vec3>& velocities) {
   impl_->set_particles(positions, velocities);
 }
 void Solver::set_warning_handler(std::function<void(const std::string&)> handler) {
   impl_->set_warning_handler(std::move(handler));
+}
+
+std::vector<char> Solver::checkpoint() const {
+  return impl_->checkpoint();
+}
+
+void Solver::restore(const std::vector<char>& bytes) {
+  impl_->restore(bytes);
 }
 
 } // namespace tait::sim

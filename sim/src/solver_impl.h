@@ -16,6 +16,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <sstream>
@@ -86,6 +87,8 @@ public:
   virtual void set_particles(const std::vector<Vec3>& positions,
                              const std::vector<Vec3>& velocities) = 0;
   virtual void set_warning_handler(std::function<void(const std::string&)> handler) = 0;
+  virtual std::vector<char> checkpoint() const = 0;
+  virtual void restore(const std::vector<char>& bytes) = 0;
 };
 
 std::unique_ptr<Solver::Impl> make_solver_float(const Scene& scene, InitialState state);
@@ -361,7 +364,106 @@ public:
     load_fluid(local, velocities);
   }
 
+  // ---------------------------------------------------------------------------------------
+  // Checkpoint: a fixed header, then the particle columns in sorted order. The derived arrays
+  // (density, pressure term, 1/rho) and the grid are not stored: the next step sorts and
+  // evaluates them from positions alone before using them, and stats()/fill_frame() of the
+  // restored state recompute them below.
+  struct CheckpointHeader {
+    char magic[8] = {'T', 'A', 'I', 'T', 'C', 'K', 'P', '1'};
+    std::uint32_t real_bytes = sizeof(Real);
+    std::uint32_t reserved = 0;
+    std::uint64_t particles = 0;
+    std::uint64_t scene_hash_length = 0;
+    double time = 0, v2max = 0, a2max = 0;
+    std::uint64_t steps = 0;
+    WorkCounters counters;
+  };
+
+  std::vector<char> checkpoint() const override {
+    CheckpointHeader h;
+    h.particles = n_;
+    h.scene_hash_length = scene_.hash.size();
+    h.time = time_, h.v2max = v2max_, h.a2max = a2max_;
+    h.steps = steps_;
+    h.counters = counters_;
+    const std::size_t total =
+        sizeof h + scene_.hash.size() + n_ * (9 * sizeof(Real) + sizeof(std::int32_t));
+    std::vector<char> out(total);
+    char* p = out.data();
+    std::memcpy(p, &h, sizeof h);
+    p += sizeof h;
+    if (!scene_.hash.empty()) std::memcpy(p, scene_.hash.data(), scene_.hash.size());
+    p += scene_.hash.size();
+    for (const Column<Real>* c : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_}) {
+      std::memcpy(p, c->data(), n_ * sizeof(Real));
+      p += n_ * sizeof(Real);
+    }
+    std::memcpy(p, id_.data(), n_ * sizeof(std::int32_t));
+    return out;
+  }
+
+  void restore(const std::vector<char>& bytes) override {
+    CheckpointHeader h;
+    if (bytes.size() < sizeof h) throw InputError("checkpoint: truncated header");
+    std::memcpy(&h, bytes.data(), sizeof h);
+    const CheckpointHeader expected;
+    if (std::memcmp(h.magic, expected.magic, sizeof h.magic) != 0)
+      throw InputError("checkpoint: not a tait checkpoint (magic)");
+    if (h.real_bytes != sizeof(Real))
+      throw InputError("checkpoint: written in another precision than solver.precision");
+    if (h.particles != n_)
+      throw InputError("checkpoint: holds " + std::to_string(h.particles) +
+                       " particles, the scene samples " + std::to_string(n_));
+    const std::size_t need =
+        sizeof h + h.scene_hash_length + n_ * (9 * sizeof(Real) + sizeof(std::int32_t));
+    if (bytes.size() != need) throw InputError("checkpoint: wrong size (damaged)");
+    const std::string hash(bytes.data() + sizeof h, h.scene_hash_length);
+    if (hash != scene_.hash) throw InputError("checkpoint: written for another scene (scene hash)");
+    const char* p = bytes.data() + sizeof h + h.scene_hash_length;
+    for (Column<Real>* c : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_}) {
+      std::memcpy(c->data(), p, n_ * sizeof(Real));
+      p += n_ * sizeof(Real);
+    }
+    std::memcpy(id_.data(), p, n_ * sizeof(std::int32_t));
+    for (std::size_t i = 0; i < n_; ++i)
+      if (id_[i] < 0 || static_cast<std::size_t>(id_[i]) >= n_)
+        throw InputError("checkpoint: particle id out of range (damaged)");
+    time_ = h.time, v2max_ = h.v2max, a2max_ = h.a2max;
+    steps_ = h.steps;
+    counters_ = h.counters;
+    // Densities and pressures of the restored positions, for stats() and fill_frame(): the
+    // arrays were sorted when the checkpoint was taken, so a fresh grid over the same order
+    // gives the same sums as the run that wrote it; the accelerations stay as restored.
+    refresh_densities();
+  }
+
 private:
+  // Recomputes rho, the pressure term and 1/rho for the current (already cell-sorted) arrays
+  // without reordering them and without touching the accelerations or counters.
+  void refresh_densities() {
+    const WorkCounters saved = counters_;
+    std::vector<std::uint32_t> keys(n_), order(n_);
+    for (std::size_t i = 0; i < n_; ++i)
+      keys[i] = grid_.key_of(x_[i], y_[i], z_[i]);
+    grid_.sort(keys.data(), n_, order.data());
+    for (std::size_t i = 0; i < n_; ++i)
+      if (order[i] != i) throw InputError("checkpoint: particles not in cell order (damaged)");
+    grid_.attach(x_.data(), y_.data(), z_.data(), Real(H_));
+    if (scene_.solver.kernel == KernelFamily::muller) {
+      if (pair_mask_ & kWallsBit)
+        density_pass<MullerSet<Real>, true>(muller_);
+      else
+        density_pass<MullerSet<Real>, false>(muller_);
+    } else {
+      if (pair_mask_ & kWallsBit)
+        density_pass<CubicSplineSet<Real>, true>(cubic_);
+      else
+        density_pass<CubicSplineSet<Real>, false>(cubic_);
+    }
+    counters_ = saved;
+  }
+
   // ---------------------------------------------------------------------------------------
   // Setup
   double density_kernel_value(double r2) const {

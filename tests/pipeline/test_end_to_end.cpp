@@ -170,6 +170,56 @@ TEST_F(EndToEnd, KilledBatchResumesToExactlyTheUninterruptedOutputs) {
   }
 }
 
+TEST_F(EndToEnd, KilledSimulationResumesToBitIdenticalCaches) {
+  // Killed twice with SIGKILL: once right after frame 2's file was published but before its
+  // checkpoint (the rerun must redo frame 2), once right after a checkpoint; then resumed to
+  // the end. Every frame file must equal the uninterrupted run's byte for byte.
+  const std::string out = dir_->file("killed_sim");
+  auto result = run_tait("simulate '" + scene_ + "' -o '" + out + "' --quiet",
+                         dir_->path().string(), "TAIT_FAULT_KILL_AFTER_FRAMES=3");
+  ASSERT_EQ(result.status, -1) << "the run was not killed: " << result.err;
+  const std::string cache = out + "/cache";
+  EXPECT_EQ(files_in(cache, ".vdb").size(), 3u);
+  result = run_tait("simulate '" + scene_ + "' -o '" + out + "' --resume --quiet",
+                    dir_->path().string(), "TAIT_FAULT_KILL_AFTER_CHECKPOINTS=2");
+  ASSERT_EQ(result.status, -1) << "the resumed run was not killed: " << result.err;
+  // Resumed after frame 1 (the last checkpoint), so two more checkpoints: frames 2 and 3.
+  EXPECT_EQ(files_in(cache, ".vdb").size(), 4u);
+  result = run_tait("simulate '" + scene_ + "' -o '" + out + "' --resume --quiet",
+                    dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  ASSERT_EQ(files_in(cache, ".vdb"), files_in(cache_, ".vdb"));
+  for (const auto& name : files_in(cache_, ".vdb"))
+    EXPECT_EQ(test::slurp(cache_ + "/" + name), test::slurp(cache + "/" + name)) << name;
+  const auto whole = read_json(cache_ + "/run.json"), resumed = read_json(cache + "/run.json");
+  EXPECT_EQ(resumed["resumed_after_frame"].get<int>(), 3);
+  EXPECT_EQ(resumed["steps"], whole["steps"]);
+  EXPECT_EQ(resumed["counters"]["steps"], whole["counters"]["steps"]);
+  ASSERT_EQ(resumed["frames"].size(), whole["frames"].size());
+  for (std::size_t f = 0; f < whole["frames"].size(); ++f) {
+    EXPECT_EQ(resumed["frames"][f]["steps"], whole["frames"][f]["steps"]) << f;
+    EXPECT_EQ(resumed["frames"][f]["kinetic_energy"], whole["frames"][f]["kinetic_energy"]) << f;
+  }
+  // Nothing but frames, run.json and the checkpoint is left (no temporary files).
+  for (const auto& entry : fs::directory_iterator(cache)) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_TRUE(name == "run.json" || name == "checkpoint.tait" ||
+                entry.path().extension() == ".vdb")
+        << name;
+  }
+  // A checkpoint of another scene is refused, naming the checkpoint file.
+  std::string other = kTinyScene;
+  const std::string from = "\"viscosity\": 0.01";
+  other.replace(other.find(from), from.size(), "\"viscosity\": 0.02");
+  const std::string other_scene = dir_->file("other.json");
+  write_file_atomically(other_scene, other);
+  result = run_tait("simulate '" + other_scene + "' -o '" + out + "' --resume --quiet",
+                    dir_->path().string());
+  EXPECT_EQ(result.status, 2);
+  EXPECT_NE(result.err.find("checkpoint.tait"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("scene"), std::string::npos) << result.err;
+}
+
 TEST_F(EndToEnd, RunSimulatesAndReconstructsAsTheSceneSays) {
   const std::string out = dir_->file("run");
   const auto result =

@@ -32,7 +32,7 @@ struct HydrostaticFigures {
   double signed_density_error = 0; ///< mean rho/rho0 - 1 over particles below the top two layers
   double bottom_pressure = 0;      ///< mean p of the bottom layer away from the side walls, Pa
   double expected_bottom = 0;      ///< rho0 g (surface - y of that layer), Pa
-  double floor_pressure = 0;       ///< linear fit of p(y) extrapolated to the floor, Pa
+  double floor_pressure = 0;       ///< linear fit of p(y) at the floor, Pa, time-averaged (below)
   double expected_floor = 0;       ///< rho0 g H, H = surface height above the floor, Pa
   double pressure_slope = 0;       ///< fitted dp/dy, Pa/m (hydrostatic: -rho0 g)
   double ke_peak = 0, ke_mid = 0, ke_end = 0; ///< J
@@ -41,7 +41,8 @@ struct HydrostaticFigures {
   std::uint64_t steps = 0;
 };
 
-/// Runs a tank at rest for `settle` seconds and measures it.
+/// Runs a tank at rest for `settle` seconds and measures it; the pressure figures are averaged
+/// over the last 40% of that time (at least one sloshing period; see test_helpers.cpp).
 HydrostaticFigures measure_hydrostatic(const Scene& scene, double settle);
 
 } // namespace tait::sim::testing

@@ -19,8 +19,8 @@ namespace tait::sim {
 /// One frame's record (a run.json "frames" entry).
 struct FrameRecord {
   int frame = 0;
-  double time = 0;        ///< s
-  std::uint64_t steps = 0; ///< steps taken since the previous frame
+  double time = 0;               ///< s
+  std::uint64_t steps = 0;       ///< steps taken since the previous frame
   double dt_min = 0, dt_max = 0; ///< s, over those steps (0 for frame 0)
   StateStats stats;
   std::uint64_t wall_clamps = 0;   ///< cumulative
@@ -30,6 +30,14 @@ struct FrameRecord {
 };
 
 struct RunResult;
+
+/// Where a resumed run starts: the state after frame `frame` and the records of frames
+/// 0..frame (read from a checkpoint file).
+struct ResumePoint {
+  int frame = -1;                   ///< last whole frame; -1 = start from the scene
+  std::vector<char> state;          ///< Solver::checkpoint() bytes taken after that frame
+  std::vector<FrameRecord> records; ///< frames 0..frame
+};
 
 /// How a run proceeds.
 struct RunSettings {
@@ -42,6 +50,14 @@ struct RunSettings {
   /// Called once the scene is sampled, before frame 0, with the run's fixed facts (particle
   /// counts, mass, stiffness, memory; no frames yet).
   std::function<void(const RunResult& header)> on_start;
+  /// Called after on_frame with the solver state after that frame (Solver::checkpoint()) and
+  /// the records so far: what a resumed run needs. Unset = no checkpoints taken.
+  std::function<void(const FrameRecord& record, const std::vector<char>& state,
+                     const std::vector<FrameRecord>& records)>
+      on_checkpoint;
+  /// Continue after resume.frame instead of starting at frame 0 (the frames up to it are not
+  /// delivered again; their records are taken from resume.records).
+  ResumePoint resume;
 };
 
 /// The outcome of a run.
@@ -49,9 +65,9 @@ struct RunResult {
   std::vector<std::string> effects; ///< names of the effects that ran
   std::size_t fluid_particles = 0;
   std::size_t boundary_particles = 0;
-  double particle_mass = 0;   ///< kg
-  double stiffness = 0;       ///< Tait k, Pa
-  double speed_of_sound = 0;  ///< m/s
+  double particle_mass = 0;  ///< kg
+  double stiffness = 0;      ///< Tait k, Pa
+  double speed_of_sound = 0; ///< m/s
   std::size_t memory_bytes = 0;
   WorkCounters counters;
   std::vector<FrameRecord> frames;
@@ -61,6 +77,17 @@ struct RunResult {
 /// Runs the scene. Throws RunError (numerical blow-up: step, particle and quantity named) after
 /// the last good frame was delivered; never delivers a frame with a non-finite value.
 RunResult run_simulation(const Scene& scene, const RunSettings& settings);
+
+/// A run.json "frames" entry, and back (for checkpoints).
+nlohmann::json frame_record_json(const FrameRecord& record);
+FrameRecord frame_record_from_json(const nlohmann::json& entry);
+
+/// Writes a checkpoint file atomically: a one-line JSON header (format, frame, records, byte
+/// count) followed by the state bytes.
+void write_checkpoint_file(const std::string& path, const FrameRecord& record,
+                           const std::vector<char>& state, const std::vector<FrameRecord>& records);
+/// Reads a checkpoint file; throws InputError naming the file if it is damaged.
+ResumePoint read_checkpoint_file(const std::string& path);
 
 /// The run.json document (DESIGN.md keys plus solver details); `threads` as used.
 nlohmann::json run_report(const Scene& scene, const RunResult& result, int threads);

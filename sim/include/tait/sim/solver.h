@@ -27,9 +27,9 @@ struct WorkCounters {
   /// Per effect: candidate pairs whose term of that effect was evaluated in the fused pair loop
   /// (pairwise effects), or particle updates (gravity). Zero for an effect that is not composed.
   std::array<std::uint64_t, kEffectCount> evaluations{};
-  std::uint64_t density_pairs = 0;  ///< candidate pairs of the density pass
-  std::uint64_t wall_clamps = 0;    ///< particles put back inside the container (last resort)
-  std::uint64_t dt_floor_hits = 0;  ///< steps whose dt was raised to time.dt_min
+  std::uint64_t density_pairs = 0; ///< candidate pairs of the density pass
+  std::uint64_t wall_clamps = 0;   ///< particles put back inside the container (last resort)
+  std::uint64_t dt_floor_hits = 0; ///< steps whose dt was raised to time.dt_min
 };
 
 /// What limited the time step.
@@ -40,25 +40,25 @@ const char* step_limit_name(StepLimit limit);
 /// Steps taken by advance_to.
 struct AdvanceReport {
   std::uint64_t steps = 0;
-  double dt_min = 0; ///< smallest step, s
-  double dt_max = 0; ///< largest step, s
+  double dt_min = 0;                     ///< smallest step, s
+  double dt_max = 0;                     ///< largest step, s
   std::array<std::uint64_t, 6> limits{}; ///< steps per StepLimit
   std::uint64_t dt_floor_hits = 0;
 };
 
 /// Diagnostics of the current state (all sums in double).
 struct StateStats {
-  double time = 0;               ///< s
+  double time = 0; ///< s
   /// Mean over fluid particles of max(rho/rho0 - 1, 0): the compression a WCSPH solver is
   /// judged by (free-surface particles have a kernel deficit, rho < rho0, that is no error).
   double density_error_mean = 0;
-  double density_error_max = 0;  ///< max over fluid of rho/rho0 - 1
-  double density_ratio_min = 0;  ///< min over fluid of rho/rho0
-  double max_speed = 0;          ///< m/s
-  double kinetic_energy = 0;     ///< J
-  double potential_energy = 0;   ///< J, -m g.(x - container min)
+  double density_error_max = 0;     ///< max over fluid of rho/rho0 - 1
+  double density_ratio_min = 0;     ///< min over fluid of rho/rho0
+  double max_speed = 0;             ///< m/s
+  double kinetic_energy = 0;        ///< J
+  double potential_energy = 0;      ///< J, -m g.(x - container min)
   std::array<double, 3> momentum{}; ///< kg m/s
-  std::size_t escaped = 0;       ///< fluid particles outside the container box
+  std::size_t escaped = 0;          ///< fluid particles outside the container box
 };
 
 /// The solver. Not copyable; movable.
@@ -85,9 +85,9 @@ public:
 
   std::size_t fluid_count() const;
   std::size_t boundary_count() const;
-  double particle_mass() const;     ///< kg
-  double support_radius() const;    ///< m
-  double speed_of_sound() const;    ///< m/s (0 without pressure)
+  double particle_mass() const;  ///< kg
+  double support_radius() const; ///< m
+  double speed_of_sound() const; ///< m/s (0 without pressure)
   const Scene& scene() const;
   /// Heap bytes held by particle arrays, grids and scratch.
   std::size_t memory_bytes() const;
@@ -110,6 +110,14 @@ public:
   /// Replaces the fluid particles (world positions, velocities; ids 0..n-1) and re-evaluates the
   /// forces. For tests and hand-built cases.
   void set_particles(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities);
+
+  /// The complete dynamic state (time, step count, counters, the particle arrays in their
+  /// sorted order and native precision), as bytes: restore() of these bytes into a solver of
+  /// the same scene continues bit-identically to the solver that wrote them.
+  std::vector<char> checkpoint() const;
+  /// Loads checkpoint() bytes. Throws InputError if they do not belong to this scene (hash,
+  /// precision, particle count) or are damaged; the solver is unchanged then.
+  void restore(const std::vector<char>& bytes);
 
   /// Receives warnings (dt floor hits); default prints nothing.
   void set_warning_handler(std::function<void(const std::string&)> handler);

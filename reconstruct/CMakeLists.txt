@@ -1,6 +1,7 @@
 # tait_reconstruct: particles -> colour field (iso / Yu-Turk aniso) -> c = 1/2 mesh -> export.
 # Links the cache, never the solver. CGAL is compiled only in tait_reconstruct_cgal (mesh
-# repair and surface distances); assimp only in src/export.cpp.
+# repair and surface distances); assimp only in src/export.cpp (OBJ, STL and reading meshes;
+# PLY and GLB are written by tait's own code there).
 
 add_library(tait_reconstruct_cgal STATIC src/cgal_mesh.cpp src/cgal_compare.cpp)
 target_include_directories(tait_reconstruct_cgal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -22,4 +23,5 @@ target_include_directories(tait_reconstruct PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_compile_options(tait_reconstruct PRIVATE -fopenmp-simd -fno-trapping-math)
 target_link_libraries(tait_reconstruct
   PUBLIC tait_cache
-  PRIVATE tait_reconstruct_cgal OpenVDB::openvdb TBB::tbb Eigen3::Eigen assimp::assimp tait_options)
+  PRIVATE tait_reconstruct_cgal OpenVDB::openvdb TBB::tbb Eigen3::Eigen assimp::assimp
+          nlohmann_json::nlohmann_json tait_options)

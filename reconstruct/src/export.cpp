@@ -1,12 +1,15 @@
-// Mesh files: binary PLY written directly (assimp's PLY exporter cannot carry a velocity
-// property), OBJ, GLB and STL through assimp, and reading any mesh back through assimp for
-// `tait info` and the tests. The only translation unit that includes assimp.
+// Mesh files: binary PLY and binary glTF 2.0 written directly (assimp's exporters cannot carry a
+// velocity attribute, and its glb2 exporter is slow), OBJ and STL through assimp, and reading any
+// mesh back through assimp for `tait info` and the tests. The only translation unit that includes
+// assimp.
 #include "tait/reconstruct/export.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <unordered_map>
@@ -15,6 +18,7 @@
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <nlohmann/json.hpp>
 
 #include "tait/cache/atomic_file.h"
 #include "tait/errors.h"
@@ -76,6 +80,156 @@ std::string ply_bytes(const TriangleMesh& mesh) {
   return out;
 }
 
+template <typename T> void put_array(std::string& out, const T* data, std::size_t count) {
+  out.append(reinterpret_cast<const char*>(data), count * sizeof(T)); // little-endian hosts
+}
+
+// glTF 2.0 constants (Khronos glTF 2.0 specification, sections 3.6 and 5).
+constexpr std::uint32_t kGlbMagic = 0x46546C67;     // "glTF"
+constexpr std::uint32_t kGlbVersion = 2;            // container version 2 = glTF 2.0
+constexpr std::uint32_t kGlbChunkJson = 0x4E4F534A; // "JSON"
+constexpr std::uint32_t kGlbChunkBin = 0x004E4942;  // "BIN\0"
+constexpr int kGltfFloat = 5126;                    // accessor componentType FLOAT
+constexpr int kGltfUnsignedInt = 5125;              // accessor componentType UNSIGNED_INT
+constexpr int kGltfArrayBuffer = 34962;             // bufferView target ARRAY_BUFFER
+constexpr int kGltfElementArrayBuffer = 34963;      // bufferView target ELEMENT_ARRAY_BUFFER
+constexpr int kGltfTriangles = 4;                   // primitive mode TRIANGLES
+
+/// Binary glTF 2.0 (.glb): one scene, one node, one mesh with one indexed triangle primitive;
+/// POSITION (with min/max, as the specification requires), NORMAL and the application-specific
+/// attribute _VELOCITY (m/s) as float VEC3, indices UNSIGNED_INT, each in its own tightly packed
+/// bufferView of the single BIN chunk. Positions are written as they are: tait's world is Y-up in
+/// metres, as glTF's is (the assimp glb2 exporter it replaces also wrote them untransformed).
+/// An empty mesh gives a scene with one node and no mesh (accessors may not be empty).
+std::string glb_bytes(const TriangleMesh& mesh) {
+  using nlohmann::json;
+  const std::size_t nv = mesh.positions.size();
+  const bool geometry = nv > 0 && !mesh.triangles.empty();
+  const bool normals = geometry && mesh.normals.size() == nv;
+  const bool velocity = geometry && mesh.velocities.size() == nv;
+  json doc;
+  doc["asset"] = {{"version", "2.0"}, {"generator", "tait reconstruct"}};
+  doc["scene"] = 0;
+  json scene = json::object();
+  scene["name"] = "tait";
+  scene["nodes"] = json::array({0});
+  doc["scenes"] = json::array({std::move(scene)});
+  json node = {{"name", "tait_surface"}};
+  std::string bin;
+  if (geometry) {
+    node["mesh"] = 0;
+    const std::size_t index_bytes = mesh.triangles.size() * 3 * sizeof(std::uint32_t);
+    bin.reserve(nv * 12 * (1 + normals + velocity) + index_bytes);
+    json views = json::array(), accessors = json::array(), attributes = json::object();
+    // Appends a float VEC3 attribute (12 bytes per vertex: every offset stays 4-byte aligned).
+    auto add_vec3 = [&](const std::string& name, const float* data, json extra) {
+      json view = {{"buffer", 0},
+                   {"byteOffset", bin.size()},
+                   {"byteLength", nv * 12},
+                   {"target", kGltfArrayBuffer}};
+      put_array(bin, data, nv * 3);
+      json accessor = {{"bufferView", views.size()},
+                       {"componentType", kGltfFloat},
+                       {"count", nv},
+                       {"type", "VEC3"}};
+      accessor.update(extra);
+      attributes[name] = accessors.size();
+      views.push_back(std::move(view));
+      accessors.push_back(std::move(accessor));
+    };
+    std::vector<float> xyz(nv * 3);
+    float lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::numeric_limits<float>::max();
+      hi[a] = std::numeric_limits<float>::lowest();
+    }
+    for (std::size_t v = 0; v < nv; ++v)
+      for (int a = 0; a < 3; ++a) {
+        const float x = static_cast<float>(mesh.positions[v][a]);
+        xyz[3 * v + a] = x;
+        lo[a] = std::min(lo[a], x);
+        hi[a] = std::max(hi[a], x);
+      }
+    add_vec3("POSITION", xyz.data(),
+             {{"min", {lo[0], lo[1], lo[2]}}, {"max", {hi[0], hi[1], hi[2]}}});
+    if (normals) add_vec3("NORMAL", mesh.normals.front().data(), json::object());
+    if (velocity) add_vec3("_VELOCITY", mesh.velocities.front().data(), json::object());
+    views.push_back({{"buffer", 0},
+                     {"byteOffset", bin.size()},
+                     {"byteLength", index_bytes},
+                     {"target", kGltfElementArrayBuffer}});
+    put_array(bin, mesh.triangles.front().data(), mesh.triangles.size() * 3);
+    accessors.push_back({{"bufferView", views.size() - 1},
+                         {"componentType", kGltfUnsignedInt},
+                         {"count", mesh.triangles.size() * 3},
+                         {"type", "SCALAR"}});
+    json primitive = json::object();
+    primitive["attributes"] = std::move(attributes);
+    primitive["indices"] = accessors.size() - 1;
+    primitive["material"] = 0;
+    primitive["mode"] = kGltfTriangles;
+    json material = json::object();
+    material["name"] = "fluid";
+    material["pbrMetallicRoughness"] = {{"metallicFactor", 0.0}, {"roughnessFactor", 0.1}};
+    json surface = json::object();
+    surface["name"] = "surface";
+    surface["primitives"] = json::array({std::move(primitive)});
+    json buffer = json::object();
+    buffer["byteLength"] = bin.size();
+    doc["buffers"] = json::array({std::move(buffer)});
+    doc["bufferViews"] = std::move(views);
+    doc["accessors"] = std::move(accessors);
+    doc["materials"] = json::array({std::move(material)});
+    doc["meshes"] = json::array({std::move(surface)});
+  }
+  doc["nodes"] = json::array({std::move(node)});
+
+  std::string text = doc.dump();
+  text.append((4 - text.size() % 4) % 4, ' '); // JSON chunk padded with spaces
+  bin.append((4 - bin.size() % 4) % 4, '\0');  // BIN chunk padded with zeros
+  const std::size_t total = 12 + 8 + text.size() + (bin.empty() ? 0 : 8 + bin.size());
+  if (total > std::numeric_limits<std::uint32_t>::max())
+    throw RunError("mesh too large for a binary glTF file (4 GiB)");
+  std::string out;
+  out.reserve(total);
+  put(out, kGlbMagic);
+  put(out, kGlbVersion);
+  put(out, static_cast<std::uint32_t>(total));
+  put(out, static_cast<std::uint32_t>(text.size()));
+  put(out, kGlbChunkJson);
+  out += text;
+  if (!bin.empty()) {
+    put(out, static_cast<std::uint32_t>(bin.size()));
+    put(out, kGlbChunkBin);
+    out += bin;
+  }
+  return out;
+}
+
+/// The JSON chunk of a .glb file, or an empty string when the file is not binary glTF 2.0.
+std::string glb_json(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::uint32_t header[5] = {0, 0, 0, 0, 0};
+  if (!in.read(reinterpret_cast<char*>(header), sizeof header)) return {};
+  if (header[0] != kGlbMagic || header[1] != kGlbVersion || header[4] != kGlbChunkJson) return {};
+  if (header[3] > header[2]) return {};
+  std::string text(header[3], ' ');
+  if (!in.read(text.data(), static_cast<std::streamsize>(text.size()))) return {};
+  return text;
+}
+
+/// True when some primitive of a .glb file has a _VELOCITY attribute.
+bool glb_has_velocity(const std::string& path) {
+  const auto doc = nlohmann::json::parse(glb_json(path), nullptr, false);
+  if (doc.is_discarded() || !doc.is_object() || !doc.contains("meshes")) return false;
+  for (const auto& m : doc["meshes"])
+    for (const auto& p :
+         !m.is_object() ? nlohmann::json::array() : m.value("primitives", nlohmann::json::array()))
+      if (p.is_object() && p.contains("attributes") && p["attributes"].contains("_VELOCITY"))
+        return true;
+  return false;
+}
+
 /// An aiScene holding one mesh (owned; aiScene's destructor frees the arrays).
 std::unique_ptr<aiScene> make_scene(const TriangleMesh& mesh, bool with_normals) {
   auto scene = std::make_unique<aiScene>();
@@ -119,7 +273,7 @@ const char* assimp_id(MeshFormat format) {
   case MeshFormat::obj:
     return "objnomtl"; // one file, no .mtl beside it
   case MeshFormat::glb:
-    return "glb2"; // "glb" writes glTF 1.0, which Blender rejects
+    return "glb2"; // not used: tait writes GLB itself (glb_bytes)
   case MeshFormat::stl:
     return "stlb";
   case MeshFormat::ply:
@@ -179,6 +333,10 @@ void export_mesh(const std::string& path, const TriangleMesh& mesh, MeshFormat f
   check_finite(mesh, path);
   if (format == MeshFormat::ply) {
     write_file_atomically(path, ply_bytes(mesh));
+    return;
+  }
+  if (format == MeshFormat::glb) {
+    write_file_atomically(path, glb_bytes(mesh));
     return;
   }
   const bool with_normals = mesh.normals.size() == mesh.positions.size() &&
@@ -364,6 +522,10 @@ MeshSummary summarize_mesh_file(const std::string& path) {
     const auto names = ply_vertex_properties(path);
     if (std::find(names.begin(), names.end(), "vx") != names.end())
       s.vertex_attributes.push_back("velocity");
+  }
+  if (ext == ".glb" || ext == ".GLB") {
+    // assimp skips application-specific glTF attributes: look for tait's _VELOCITY directly.
+    if (glb_has_velocity(path)) s.vertex_attributes.push_back("velocity");
   }
   if (any_colors) s.vertex_attributes.push_back("color");
   if (any_uv) s.vertex_attributes.push_back("texcoord");

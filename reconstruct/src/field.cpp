@@ -6,6 +6,10 @@
 #include <limits>
 #include <memory>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
@@ -17,8 +21,12 @@ namespace {
 
 /// Cells per axis a CellIndex key can address (21 bits per axis in a 64-bit key).
 constexpr int kMaxCellsPerAxis = 1 << 21;
-/// Edge of an OpenVDB leaf node in voxels (LeafNode<float, 3>).
+/// Edge of an OpenVDB leaf node in voxels (LeafNode<float, 3>). The row loops evaluate a leaf
+/// row as two 4-lane vectors, so it must be 8.
 constexpr int kLeafDim = 8;
+static_assert(kLeafDim == 8, "rasterise evaluates leaf rows as two 4-lane halves");
+/// Widening of each column's row span, voxels (see rasterise).
+constexpr float kShadowSlack = 1e-3f;
 
 /// floor and ceil to int without libm calls (baseline x86-64 has no SSE4.1 round instruction).
 inline int floor_int(float v) {
@@ -29,6 +37,9 @@ inline int ceil_int(float v) {
   const int i = static_cast<int>(v);
   return i + (v > static_cast<float>(i));
 }
+
+/// Velocity of kernels that carry none.
+constexpr float kZero3[3] = {0.0f, 0.0f, 0.0f};
 
 } // namespace
 
@@ -125,13 +136,16 @@ Field rasterise(const KernelSet& kernels) {
   constexpr int kVoxels = kLeafDim * kLeafDim * kLeafDim;
 
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, targets.size(), 4), [&](const auto& r) {
-    std::vector<float> value(kVoxels);
-    std::vector<std::array<float, 3>> vel(with_velocity ? kVoxels : 0);
+    // Dense leaf buffers in OpenVDB's leaf order (offset = 64 x + 8 y + z: z contiguous).
+    alignas(16) float value[kVoxels];
+    alignas(16) float vel[3][kVoxels];
     for (std::size_t t = r.begin(); t != r.end(); ++t) {
       const int ox = targets[t][2] * kLeafDim, oy = targets[t][1] * kLeafDim,
                 oz = targets[t][0] * kLeafDim;
-      std::fill(value.begin(), value.end(), 0.0f);
-      if (with_velocity) std::fill(vel.begin(), vel.end(), std::array<float, 3>{0, 0, 0});
+      std::fill(std::begin(value), std::end(value), 0.0f);
+      if (with_velocity)
+        for (auto& component : vel)
+          std::fill(component, component + kVoxels, 0.0f);
       bool touched = false;
       // Cells holding centres within max_extent of the leaf's voxels.
       const std::array<int, 3> from{floor_int((ox - max_extent) / cell),
@@ -141,8 +155,8 @@ Field rasterise(const KernelSet& kernels) {
                                   floor_int((oy + kLeafDim - 1 + max_extent) / cell),
                                   floor_int((oz + kLeafDim - 1 + max_extent) / cell)};
       sources.for_each_in_cells(from, to, [&](std::uint32_t i) {
-        const Vec3f& c = kernels.centre[i];
-        const Vec3f& e = kernels.extent[i];
+        const float* c = kernels.centre[i].data();
+        const float* e = kernels.extent[i].data();
         const int x0 = std::max(ox, ceil_int(c[0] - e[0]));
         const int x1 = std::min(ox + kLeafDim - 1, floor_int(c[0] + e[0]));
         const int y0 = std::max(oy, ceil_int(c[1] - e[1]));
@@ -150,54 +164,77 @@ Field rasterise(const KernelSet& kernels) {
         const int z0 = std::max(oz, ceil_int(c[2] - e[2]));
         const int z1 = std::min(oz + kLeafDim - 1, floor_int(c[2] + e[2]));
         if (x0 > x1 || y0 > y1 || z0 > z1) return;
-        const auto& m6 = kernels.metric[i]; // xx xy xz yy yz zz
-        const float M[3][3] = {{m6[0], m6[1], m6[2]}, {m6[1], m6[3], m6[4]}, {m6[2], m6[4], m6[5]}};
+        touched = true;
+        const float* m = kernels.metric[i].data(); // xx xy xz yy yz zz
         const float amp = kernels.amplitude[i];
-        const Vec3f v = with_velocity ? kernels.velocity[i] : Vec3f{0, 0, 0};
-        // Rows run along the kernel's longest box axis (kk), so a flattened kernel is swept in
-        // few long rows rather than many short ones.
-        const int kk = (e[0] >= e[1] && e[0] >= e[2]) ? 0 : (e[1] >= e[2] ? 1 : 2);
-        const int pa = kk == 0 ? 1 : 0, qa = kk == 2 ? 1 : 2;
-        const int lo_[3] = {x0, y0, z0}, hi_[3] = {x1, y1, z1}, org[3] = {ox, oy, oz};
-        constexpr int kStride[3] = {kLeafDim * kLeafDim, kLeafDim, 1};
-        const float mkk = M[kk][kk], inv_kk = 1.0f / mkk;
-        for (int u = lo_[pa]; u <= hi_[pa]; ++u) {
-          const float du = u - c[pa];
-          for (int w = lo_[qa]; w <= hi_[qa]; ++w) {
-            const float dw = w - c[qa];
-            // q^2(t) = m_kk t^2 + 2 b t + a for t along the row; solve q^2 < 1 for its span.
-            const float a = M[pa][pa] * du * du + 2.0f * M[pa][qa] * du * dw + M[qa][qa] * dw * dw;
-            const float b = M[kk][pa] * du + M[kk][qa] * dw;
-            const float disc = b * b - mkk * (a - 1.0f);
+        const float* v = with_velocity ? kernels.velocity[i].data() : kZero3;
+        // Rows run along z, the leaf's contiguous axis, and are evaluated whole: the 8 voxels
+        // of a leaf row (or the half of them the kernel's box reaches) as two 4-lane vectors,
+        // q^2(z) = a + 2 b dz + m_zz dz^2, weight amp * max(0, 1 - q^2)^3 (0 outside the
+        // ellipsoid, so no per-row span and no data-dependent branch inside a row).
+        const bool lo_half = z0 - oz < kLeafDim / 2, hi_half = z1 - oz >= kLeafDim / 2;
+        // Rows of a column x: the y-span of the ellipsoid's shadow on the x-y plane, whose
+        // matrix is the Schur complement S = M_xy - m_z m_z^T / m_zz.
+        const float inv_zz = 1.0f / m[5];
+        const float sxx = m[0] - m[2] * m[2] * inv_zz, sxy = m[1] - m[2] * m[4] * inv_zz,
+                    syy = m[3] - m[4] * m[4] * inv_zz;
+        const bool shadow = syy > 0.0f && std::isfinite(syy) && std::isfinite(sxy);
+        const float inv_yy = shadow ? 1.0f / syy : 0.0f;
+        float dz[kLeafDim], pz[kLeafDim];
+        for (int k = 0; k < kLeafDim; ++k) {
+          dz[k] = static_cast<float>(oz + k) - c[2];
+          pz[k] = m[5] * dz[k] * dz[k];
+        }
+#if defined(__SSE2__)
+        const __m128 DZ[2] = {_mm_loadu_ps(dz), _mm_loadu_ps(dz + 4)};
+        const __m128 PZ[2] = {_mm_loadu_ps(pz), _mm_loadu_ps(pz + 4)};
+        const __m128 AMP = _mm_set1_ps(amp), ONE = _mm_set1_ps(1.0f), ZERO = _mm_setzero_ps();
+        const __m128 V0 = _mm_set1_ps(v[0]), V1 = _mm_set1_ps(v[1]), V2 = _mm_set1_ps(v[2]);
+#endif
+        for (int x = x0; x <= x1; ++x) {
+          const float dx = static_cast<float>(x) - c[0];
+          int ya = y0, yb = y1;
+          if (shadow) {
+            const float h = sxy * dx;
+            const float disc = h * h - syy * (sxx * dx * dx - 1.0f);
             if (disc <= 0.0f) continue;
-            const float root = std::sqrt(disc);
-            const int ta = std::max(lo_[kk], ceil_int(c[kk] + (-b - root) * inv_kk));
-            const int tb = std::min(hi_[kk], floor_int(c[kk] + (-b + root) * inv_kk));
-            const int base =
-                (u - org[pa]) * kStride[pa] + (w - org[qa]) * kStride[qa] - org[kk] * kStride[kk];
-            const int stride = kStride[kk];
-            if (with_velocity) {
-              for (int t = ta; t <= tb; ++t) {
-                const float dt = t - c[kk];
-                const float q2 = a + dt * (2.0f * b + mkk * dt);
-                const float sq = std::max(0.0f, 1.0f - q2);
-                const float wt = amp * sq * sq * sq;
-                const int idx = base + t * stride;
-                value[idx] += wt;
-                auto& uv = vel[idx];
-                uv[0] += wt * v[0];
-                uv[1] += wt * v[1];
-                uv[2] += wt * v[2];
+            const float half = std::sqrt(disc) * inv_yy, mid = c[1] - h * inv_yy;
+            // kShadowSlack: float rounding must never drop a row the ellipsoid reaches (a row
+            // too many only adds zeros).
+            ya = std::max(y0, ceil_int(mid - half - kShadowSlack));
+            yb = std::min(y1, floor_int(mid + half + kShadowSlack));
+          }
+          for (int y = ya; y <= yb; ++y) {
+            const float dy = static_cast<float>(y) - c[1];
+            const float a = m[0] * dx * dx + 2.0f * m[1] * dx * dy + m[3] * dy * dy;
+            const float b2 = 2.0f * (m[2] * dx + m[4] * dy);
+            const int base = (x - ox) * kLeafDim * kLeafDim + (y - oy) * kLeafDim;
+            for (int half = 0; half < 2; ++half) {
+              if (!(half == 0 ? lo_half : hi_half)) continue;
+              const int at = base + 4 * half;
+#if defined(__SSE2__)
+              const __m128 q2 = _mm_add_ps(
+                  _mm_add_ps(_mm_set1_ps(a), _mm_mul_ps(_mm_set1_ps(b2), DZ[half])), PZ[half]);
+              const __m128 sq = _mm_max_ps(ZERO, _mm_sub_ps(ONE, q2));
+              const __m128 w = _mm_mul_ps(AMP, _mm_mul_ps(_mm_mul_ps(sq, sq), sq));
+              _mm_store_ps(value + at, _mm_add_ps(_mm_load_ps(value + at), w));
+              if (with_velocity) {
+                _mm_store_ps(vel[0] + at, _mm_add_ps(_mm_load_ps(vel[0] + at), _mm_mul_ps(w, V0)));
+                _mm_store_ps(vel[1] + at, _mm_add_ps(_mm_load_ps(vel[1] + at), _mm_mul_ps(w, V1)));
+                _mm_store_ps(vel[2] + at, _mm_add_ps(_mm_load_ps(vel[2] + at), _mm_mul_ps(w, V2)));
               }
-            } else {
-              for (int t = ta; t <= tb; ++t) {
-                const float dt = t - c[kk];
-                const float q2 = a + dt * (2.0f * b + mkk * dt);
+#else
+              for (int l = 0; l < 4; ++l) {
+                const float q2 = (a + b2 * dz[4 * half + l]) + pz[4 * half + l];
                 const float sq = std::max(0.0f, 1.0f - q2);
-                value[base + t * stride] += amp * sq * sq * sq;
+                const float w = amp * ((sq * sq) * sq);
+                value[at + l] += w;
+                if (with_velocity)
+                  for (int k = 0; k < 3; ++k)
+                    vel[k][at + l] += w * v[k];
               }
+#endif
             }
-            touched = true;
           }
         }
       });
@@ -215,7 +252,7 @@ Field rasterise(const KernelSet& kernels) {
           leaf->setValueOn(static_cast<openvdb::Index>(k), value[k]);
           if (vleaf)
             vleaf->setValueOn(static_cast<openvdb::Index>(k),
-                              openvdb::Vec3s(vel[k][0], vel[k][1], vel[k][2]));
+                              openvdb::Vec3s(vel[0][k], vel[1][k], vel[2][k]));
         }
       }
       leaves[t] = leaf;

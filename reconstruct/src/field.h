@@ -38,6 +38,11 @@ public:
   void for_each_in_cells(const std::array<int, 3>& from, const std::array<int, 3>& to,
                          Fn&& fn) const;
 
+  /// As for_each_in_cells, but fn(s) gets the slot s in the sorted order (see for_each_slot).
+  template <typename Fn>
+  void for_each_slot_in_cells(const std::array<int, 3>& from, const std::array<int, 3>& to,
+                              Fn&& fn) const;
+
   float cell() const { return cell_; }
   const std::vector<std::uint32_t>& order() const { return order_; }
   const std::vector<std::uint64_t>& keys() const { return keys_; }
@@ -50,6 +55,9 @@ public:
     return {static_cast<int>(key & mask) + lo_[0], static_cast<int>((key >> 21) & mask) + lo_[1],
             static_cast<int>(key >> 42) + lo_[2]};
   }
+  /// out[k] = first slot of cell (x0 + k, y, z) or of the next occupied cell after it, for
+  /// k = 0 .. x1 - x0 + 1 (so [out[a], out[b + 1]) are the slots of cells x0 + a .. x0 + b).
+  void row_bounds(int x0, int x1, int y, int z, std::uint32_t* out) const;
   /// Number of points in cell (x, y, z) (0 when empty or outside).
   std::uint32_t cell_count(int x, int y, int z) const {
     if (x < lo_[0] || y < lo_[1] || z < lo_[2] || x > hi_[0] || y > hi_[1] || z > hi_[2]) return 0;
@@ -68,6 +76,28 @@ private:
   std::vector<std::uint64_t> keys_;  // sorted unique cell keys
   std::vector<std::uint32_t> start_; // keys_.size() + 1 offsets into order_
   std::vector<std::uint32_t> order_; // point indices sorted by (cell key, index)
+};
+
+/// The neighbourhood runs of CellIndex::for_each_run for points inside one "home" cell, found
+/// without searching: the slot bounds of every cell row within `reach` cells of the home cell
+/// are looked up once per home cell (one binary search per row instead of two per row and
+/// point). The rows and their order are the grid's; each row is clipped to the cells that its
+/// chord of the sphere reaches (fewer candidates, still every point within the radius).
+class RowTable {
+public:
+  /// Table for neighbourhoods of radius up to `max_radius` (the grid's units).
+  RowTable(const CellIndex& grid, float max_radius);
+  /// Looks up the rows around cell `home` (cell coordinates of an occupied cell).
+  void set_home(const std::array<int, 3>& home);
+  /// As grid.for_each_run(p, radius, fn) with rows clipped to their chords, for p inside the
+  /// home cell and radius <= max_radius (falls back to the grid's search otherwise).
+  template <typename Fn> void for_each_run(const Vec3f& p, float radius, Fn&& fn) const;
+
+private:
+  const CellIndex& grid_;
+  int reach_;
+  std::array<int, 3> home_{0, 0, 0};
+  std::vector<std::uint32_t> bounds_; // per row (z, y): 2 reach + 2 slot bounds along x
 };
 
 /// Kernels in local voxel units (voxel centres at integer coordinates): the contribution of

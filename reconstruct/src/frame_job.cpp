@@ -71,8 +71,9 @@ FrameOutcome mesh_particles(const FrameJob& job, const cache::ParticleFrame& fra
 
   ReconstructionSettings s = settings;
   s.field_path = job.field_output;
-  // Velocity costs a quarter of the rasterisation; only PLY can carry it.
-  s.velocity = settings.velocity && job.format == MeshFormat::ply;
+  // Only PLY and GLB (attribute _VELOCITY) can carry velocity; skip its cost for the others.
+  s.velocity =
+      settings.velocity && (job.format == MeshFormat::ply || job.format == MeshFormat::glb);
   SurfaceResult result;
   try {
     result = reconstruct_surface(frame, s);

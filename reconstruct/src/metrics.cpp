@@ -75,7 +75,7 @@ MeshMetrics compute_metrics(const TriangleMesh& mesh) {
   // next is also a prev (the opposite half-edge exists), and the faces form a single fan.
   std::vector<std::uint8_t> open(nv, 0), bad(nv, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 4096), [&](const auto& range) {
-    std::vector<std::uint32_t> next, prev;
+    std::vector<std::uint32_t> next, prev, sn, sp; // reused: no allocation per vertex
     for (std::size_t v = range.begin(); v != range.end(); ++v) {
       const std::uint32_t b = start[v], e = start[v + 1];
       if (b == e) continue;
@@ -87,7 +87,8 @@ MeshMetrics compute_metrics(const TriangleMesh& mesh) {
         next.push_back(t[(k + 1) % 3]);
         prev.push_back(t[(k + 2) % 3]);
       }
-      std::vector<std::uint32_t> sn = next, sp = prev;
+      sn.assign(next.begin(), next.end());
+      sp.assign(prev.begin(), prev.end());
       std::sort(sn.begin(), sn.end());
       std::sort(sp.begin(), sp.end());
       if (std::adjacent_find(sn.begin(), sn.end()) != sn.end() ||

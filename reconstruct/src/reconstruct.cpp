@@ -299,6 +299,167 @@ void mark_deep_cells(const std::vector<Vec3f>& x, double vs, double r,
     deep[i] = full[at(c[i][0] - lo[0], c[i][1] - lo[1], c[i][2] - lo[2])];
 }
 
+/// A contiguous range of slots in a CellIndex's sorted order (one row of cells).
+struct Run {
+  std::uint32_t begin, end;
+};
+
+/// Lane-blocked neighbour sums of pass 1 (Yu & Turk eqs. 5, 7, 8) over `runs`: each run is
+/// swept kLanes slots at a time (slots past the run's end masked to weight 0), accumulating per
+/// lane; the lanes are summed once at the end, in a fixed order. No per-row reduction or scalar
+/// tail, which dominated with rows of ~10 slots. Positions relative to (x0, x1, x2); out = weight
+/// sum, first moments (3), second moments (xx xy xz yy yz zz) and the count within r.
+inline void covariance_sums(const std::vector<Run>& runs, const float* px, const float* py,
+                            const float* pz, float x0, float x1, float x2, float inv_r, float r2,
+                            float out[11]) {
+#if defined(__SSE2__)
+  __m128 w_sum = _mm_setzero_ps(), s0 = w_sum, s1 = w_sum, s2 = w_sum, s00 = w_sum, s01 = w_sum,
+         s02 = w_sum, s11 = w_sum, s12 = w_sum, s22 = w_sum, cnt = w_sum;
+  const __m128 X0 = _mm_set1_ps(x0), X1 = _mm_set1_ps(x1), X2 = _mm_set1_ps(x2);
+  const __m128 IR = _mm_set1_ps(inv_r), R2 = _mm_set1_ps(r2), ONE = _mm_set1_ps(1.0f);
+  const __m128 ZERO = _mm_setzero_ps();
+  const __m128i LANE = _mm_set_epi32(3, 2, 1, 0);
+  auto step = [&](std::uint32_t jb, __m128 in) {
+    const __m128 d0 = _mm_sub_ps(_mm_loadu_ps(px + jb), X0);
+    const __m128 d1 = _mm_sub_ps(_mm_loadu_ps(py + jb), X1);
+    const __m128 d2 = _mm_sub_ps(_mm_loadu_ps(pz + jb), X2);
+    const __m128 dd =
+        _mm_add_ps(_mm_add_ps(_mm_mul_ps(d0, d0), _mm_mul_ps(d1, d1)), _mm_mul_ps(d2, d2));
+    const __m128 q = _mm_mul_ps(_mm_sqrt_ps(dd), IR);
+    // Yu & Turk eq. 5, 0 beyond r and past the run's end.
+    const __m128 w =
+        _mm_and_ps(_mm_max_ps(ZERO, _mm_sub_ps(ONE, _mm_mul_ps(_mm_mul_ps(q, q), q))), in);
+    const __m128 w0 = _mm_mul_ps(w, d0), w1 = _mm_mul_ps(w, d1), w2 = _mm_mul_ps(w, d2);
+    w_sum = _mm_add_ps(w_sum, w);
+    s0 = _mm_add_ps(s0, w0);
+    s1 = _mm_add_ps(s1, w1);
+    s2 = _mm_add_ps(s2, w2);
+    s00 = _mm_add_ps(s00, _mm_mul_ps(w0, d0));
+    s01 = _mm_add_ps(s01, _mm_mul_ps(w0, d1));
+    s02 = _mm_add_ps(s02, _mm_mul_ps(w0, d2));
+    s11 = _mm_add_ps(s11, _mm_mul_ps(w1, d1));
+    s12 = _mm_add_ps(s12, _mm_mul_ps(w1, d2));
+    s22 = _mm_add_ps(s22, _mm_mul_ps(w2, d2));
+    cnt = _mm_add_ps(cnt, _mm_and_ps(_mm_and_ps(_mm_cmplt_ps(dd, R2), in), ONE));
+  };
+  const __m128 all = _mm_castsi128_ps(_mm_set1_epi32(-1));
+  for (const Run& run : runs) {
+    std::uint32_t jb = run.begin;
+    for (; jb + kLanes <= run.end; jb += kLanes)
+      step(jb, all);
+    if (jb < run.end)
+      step(jb, _mm_castsi128_ps(
+                   _mm_cmplt_epi32(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(jb)), LANE),
+                                   _mm_set1_epi32(static_cast<int>(run.end)))));
+  }
+  const __m128 acc[11] = {w_sum, s0, s1, s2, s00, s01, s02, s11, s12, s22, cnt};
+  for (int k = 0; k < 11; ++k) {
+    float lane[kLanes];
+    _mm_storeu_ps(lane, acc[k]);
+    out[k] = (lane[0] + lane[1]) + (lane[2] + lane[3]);
+  }
+#else
+  float acc[11][kLanes] = {};
+  for (const Run& run : runs)
+    for (std::uint32_t jb = run.begin; jb < run.end; jb += kLanes)
+      for (int l = 0; l < kLanes; ++l) {
+        const std::uint32_t j = jb + static_cast<std::uint32_t>(l);
+        const float in = j < run.end ? 1.0f : 0.0f;
+        const float d0 = px[j] - x0, d1 = py[j] - x1, d2 = pz[j] - x2;
+        const float dd = d0 * d0 + d1 * d1 + d2 * d2;
+        const float q = std::sqrt(dd) * inv_r;
+        const float w = std::max(0.0f, 1.0f - q * q * q) * in; // Yu & Turk eq. 5, 0 beyond r
+        const float w0 = w * d0, w1 = w * d1, w2 = w * d2;
+        acc[0][l] += w;
+        acc[1][l] += w0;
+        acc[2][l] += w1;
+        acc[3][l] += w2;
+        acc[4][l] += w0 * d0;
+        acc[5][l] += w0 * d1;
+        acc[6][l] += w0 * d2;
+        acc[7][l] += w1 * d1;
+        acc[8][l] += w1 * d2;
+        acc[9][l] += w2 * d2;
+        acc[10][l] += dd < r2 ? in : 0.0f;
+      }
+  for (int k = 0; k < 11; ++k)
+    out[k] = (acc[k][0] + acc[k][1]) + (acc[k][2] + acc[k][3]);
+#endif
+}
+
+/// Lane-blocked sums of pass 2 (the in-layer smoothing) over `runs`, as covariance_sums: weight
+/// sum and first moments (out[0..3]) with the eq. 5 weight of radius 1 / inv_r times the layer
+/// weight (1 + h^2/16)^-16, h = d . (n0, n1, n2) - hs (a stand-in for exp(-h^2), equal to 1e-2
+/// up to h = 1.5, that needs no libm call and vectorises).
+inline void layer_sums(const std::vector<Run>& runs, const float* px, const float* py,
+                       const float* pz, float x0, float x1, float x2, float inv_r, float n0,
+                       float n1, float n2, float hs, float out[4]) {
+#if defined(__SSE2__)
+  __m128 w_sum = _mm_setzero_ps(), s0 = w_sum, s1 = w_sum, s2 = w_sum;
+  const __m128 X0 = _mm_set1_ps(x0), X1 = _mm_set1_ps(x1), X2 = _mm_set1_ps(x2);
+  const __m128 IR = _mm_set1_ps(inv_r), ONE = _mm_set1_ps(1.0f), ZERO = _mm_setzero_ps();
+  const __m128 N0 = _mm_set1_ps(n0), N1 = _mm_set1_ps(n1), N2 = _mm_set1_ps(n2);
+  const __m128 HS = _mm_set1_ps(hs), C16 = _mm_set1_ps(0.0625f);
+  const __m128i LANE = _mm_set_epi32(3, 2, 1, 0);
+  auto step = [&](std::uint32_t jb, __m128 in) {
+    const __m128 d0 = _mm_sub_ps(_mm_loadu_ps(px + jb), X0);
+    const __m128 d1 = _mm_sub_ps(_mm_loadu_ps(py + jb), X1);
+    const __m128 d2 = _mm_sub_ps(_mm_loadu_ps(pz + jb), X2);
+    const __m128 dd =
+        _mm_add_ps(_mm_add_ps(_mm_mul_ps(d0, d0), _mm_mul_ps(d1, d1)), _mm_mul_ps(d2, d2));
+    const __m128 q = _mm_mul_ps(_mm_sqrt_ps(dd), IR);
+    __m128 w = _mm_and_ps(_mm_max_ps(ZERO, _mm_sub_ps(ONE, _mm_mul_ps(_mm_mul_ps(q, q), q))), in);
+    const __m128 h = _mm_sub_ps(
+        _mm_add_ps(_mm_add_ps(_mm_mul_ps(d0, N0), _mm_mul_ps(d1, N1)), _mm_mul_ps(d2, N2)), HS);
+    const __m128 g = _mm_div_ps(ONE, _mm_add_ps(ONE, _mm_mul_ps(_mm_mul_ps(C16, h), h)));
+    const __m128 g2 = _mm_mul_ps(g, g), g4 = _mm_mul_ps(g2, g2), g8 = _mm_mul_ps(g4, g4);
+    w = _mm_mul_ps(w, _mm_mul_ps(g8, g8));
+    w_sum = _mm_add_ps(w_sum, w);
+    s0 = _mm_add_ps(s0, _mm_mul_ps(w, d0));
+    s1 = _mm_add_ps(s1, _mm_mul_ps(w, d1));
+    s2 = _mm_add_ps(s2, _mm_mul_ps(w, d2));
+  };
+  const __m128 all = _mm_castsi128_ps(_mm_set1_epi32(-1));
+  for (const Run& run : runs) {
+    std::uint32_t jb = run.begin;
+    for (; jb + kLanes <= run.end; jb += kLanes)
+      step(jb, all);
+    if (jb < run.end)
+      step(jb, _mm_castsi128_ps(
+                   _mm_cmplt_epi32(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(jb)), LANE),
+                                   _mm_set1_epi32(static_cast<int>(run.end)))));
+  }
+  const __m128 acc[4] = {w_sum, s0, s1, s2};
+  for (int k = 0; k < 4; ++k) {
+    float lane[kLanes];
+    _mm_storeu_ps(lane, acc[k]);
+    out[k] = (lane[0] + lane[1]) + (lane[2] + lane[3]);
+  }
+#else
+  float acc[4][kLanes] = {};
+  for (const Run& run : runs)
+    for (std::uint32_t jb = run.begin; jb < run.end; jb += kLanes)
+      for (int l = 0; l < kLanes; ++l) {
+        const std::uint32_t j = jb + static_cast<std::uint32_t>(l);
+        const float in = j < run.end ? 1.0f : 0.0f;
+        const float d0 = px[j] - x0, d1 = py[j] - x1, d2 = pz[j] - x2;
+        const float dd = d0 * d0 + d1 * d1 + d2 * d2;
+        const float q = std::sqrt(dd) * inv_r;
+        float w = std::max(0.0f, 1.0f - q * q * q) * in; // eq. 5 weight, 0 beyond the radius
+        const float h = (d0 * n0 + d1 * n1) + d2 * n2 - hs;
+        const float g = 1.0f / (1.0f + 0.0625f * h * h);
+        const float g2 = g * g, g4 = g2 * g2, g8 = g4 * g4;
+        w *= g8 * g8;
+        acc[0][l] += w;
+        acc[1][l] += w * d0;
+        acc[2][l] += w * d1;
+        acc[3][l] += w * d2;
+      }
+  for (int k = 0; k < 4; ++k)
+    out[k] = (acc[k][0] + acc[k][1]) + (acc[k][2] + acc[k][3]);
+#endif
+}
+
 /// Yu & Turk 2010, section 4: smoothed centres (eq. 6), weighted covariance (eqs. 7-8), its
 /// eigen-decomposition (the SVD of a symmetric positive semi-definite matrix, eq. 9), clamping
 /// (eq. 10) and the kernel matrix G = (1/h) R Sigma~^-1 R^T (eq. 11); the kernel is
@@ -366,104 +527,47 @@ std::size_t set_anisotropic(detail::KernelSet& k, const ReconstructionSettings& 
   // Pass 1: weighted mean and covariance (eqs. 7-8) of the raw positions. Branch-free inner
   // loops over contiguous runs of the sorted structure-of-arrays (vectorised by the compiler;
   // the order of every sum is fixed, whatever the thread count).
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      if (deep[i]) continue;
-      const float x0 = px[i], x1 = py[i], x2 = pz[i];
-      // Lane-blocked sums: each row is swept kLanes slots at a time (slots past the row's end
-      // masked to weight 0), accumulating per lane; the lanes are summed once at the end. No
-      // per-row reduction or scalar tail, which dominated with rows of ~10 slots.
-      float acc[11][kLanes] = {};
-#if defined(__SSE2__)
-      {
-        __m128 A[11];
-        for (auto& v : A)
-          v = _mm_setzero_ps();
-        const __m128 X0 = _mm_set1_ps(x0), X1 = _mm_set1_ps(x1), X2 = _mm_set1_ps(x2);
-        const __m128 IR = _mm_set1_ps(inv_r), R2 = _mm_set1_ps(r2), ONE = _mm_set1_ps(1.0f);
-        const __m128 ZERO = _mm_setzero_ps();
-        const __m128i LANE = _mm_set_epi32(3, 2, 1, 0);
-        grid.for_each_run(x[i], rf, [&](std::uint32_t b, std::uint32_t e) {
-          const __m128i E = _mm_set1_epi32(static_cast<int>(e));
-          for (std::uint32_t jb = b; jb < e; jb += kLanes) {
-            const __m128 in = _mm_castsi128_ps(
-                _mm_cmplt_epi32(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(jb)), LANE), E));
-            const __m128 d0 = _mm_sub_ps(_mm_loadu_ps(px.data() + jb), X0);
-            const __m128 d1 = _mm_sub_ps(_mm_loadu_ps(py.data() + jb), X1);
-            const __m128 d2 = _mm_sub_ps(_mm_loadu_ps(pz.data() + jb), X2);
-            const __m128 dd =
-                _mm_add_ps(_mm_add_ps(_mm_mul_ps(d0, d0), _mm_mul_ps(d1, d1)), _mm_mul_ps(d2, d2));
-            const __m128 q = _mm_mul_ps(_mm_sqrt_ps(dd), IR);
-            // Yu & Turk eq. 5, 0 beyond r and past the row's end.
-            const __m128 w =
-                _mm_and_ps(_mm_max_ps(ZERO, _mm_sub_ps(ONE, _mm_mul_ps(_mm_mul_ps(q, q), q))), in);
-            const __m128 w0 = _mm_mul_ps(w, d0), w1 = _mm_mul_ps(w, d1), w2 = _mm_mul_ps(w, d2);
-            A[0] = _mm_add_ps(A[0], w);
-            A[1] = _mm_add_ps(A[1], w0);
-            A[2] = _mm_add_ps(A[2], w1);
-            A[3] = _mm_add_ps(A[3], w2);
-            A[4] = _mm_add_ps(A[4], _mm_mul_ps(w0, d0));
-            A[5] = _mm_add_ps(A[5], _mm_mul_ps(w0, d1));
-            A[6] = _mm_add_ps(A[6], _mm_mul_ps(w0, d2));
-            A[7] = _mm_add_ps(A[7], _mm_mul_ps(w1, d1));
-            A[8] = _mm_add_ps(A[8], _mm_mul_ps(w1, d2));
-            A[9] = _mm_add_ps(A[9], _mm_mul_ps(w2, d2));
-            A[10] = _mm_add_ps(A[10], _mm_and_ps(_mm_and_ps(_mm_cmplt_ps(dd, R2), in), ONE));
-          }
+  // Particles are visited cell by cell, so each cell's rows are looked up once (RowTable).
+  const float table_radius = std::max(rf, rs_vox);
+  const std::size_t cells = grid.keys().size();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells, 8), [&](const auto& range) {
+    detail::RowTable rows(grid, table_radius);
+    std::vector<Run> runs;
+    for (std::size_t cell = range.begin(); cell != range.end(); ++cell) {
+      bool home = false;
+      for (std::size_t i = grid.starts()[cell]; i != grid.starts()[cell + 1]; ++i) {
+        if (deep[i]) continue;
+        if (!home) rows.set_home(grid.cell_coords(cell));
+        home = true;
+        runs.clear();
+        rows.for_each_run(x[i], rf, [&](std::uint32_t b, std::uint32_t e) {
+          runs.push_back({b, e});
         });
-        for (int k = 0; k < 11; ++k)
-          _mm_storeu_ps(acc[k], A[k]);
+        float sum[11];
+        covariance_sums(runs, px.data(), py.data(), pz.data(), px[i], py[i], pz[i], inv_r, r2, sum);
+        const float w_sum = sum[0], m1[3] = {sum[1], sum[2], sum[3]},
+                    m2[6] = {sum[4], sum[5], sum[6], sum[7], sum[8], sum[9]}, cnt = sum[10];
+        w_sum1[i] = w_sum;
+        m1_sum1[i] = {m1[0], m1[1], m1[2]};
+        const std::uint32_t c = static_cast<std::uint32_t>(cnt);
+        const float inv = 1.0f / w_sum, vs2 = static_cast<float>(vs * vs);
+        const float mean[3] = {m1[0] * inv, m1[1] * inv, m1[2] * inv}; // voxels
+        cov[i] = {(m2[0] * inv - mean[0] * mean[0]) * vs2, (m2[1] * inv - mean[0] * mean[1]) * vs2,
+                  (m2[2] * inv - mean[0] * mean[2]) * vs2, (m2[3] * inv - mean[1] * mean[1]) * vs2,
+                  (m2[4] * inv - mean[1] * mean[2]) * vs2, (m2[5] * inv - mean[2] * mean[2]) * vs2};
+        offset[i] = {static_cast<float>(mean[0] * vs), static_cast<float>(mean[1] * vs),
+                     static_cast<float>(mean[2] * vs)};
+        count[i] = c > 0 ? c - 1 : 0;
+        const float pull = std::sqrt(offset[i][0] * offset[i][0] + offset[i][1] * offset[i][1] +
+                                     offset[i][2] * offset[i][2]);
+        deep[i] = h_interior_vox > 0.0 && c >= kDeepFill * full_count && pull < kDeepPull;
+        // Below the free-surface layers (short pull, nearly full neighbourhood) an isotropic
+        // kernel is what Yu & Turk's construction gives anyway; the interior radius keeps it
+        // from reaching the surface zone it would only blur.
+        if (h_interior_vox > 0.0 && c >= kBelowSurfaceFill * full_count && pull < kSurfacePull)
+          deep[i] = 1;
+        if (deep[i]) offset[i] = {0.0f, 0.0f, 0.0f};
       }
-#else
-      grid.for_each_run(x[i], rf, [&](std::uint32_t b, std::uint32_t e) {
-        for (std::uint32_t jb = b; jb < e; jb += kLanes) {
-          for (int l = 0; l < kLanes; ++l) {
-            const std::uint32_t j = jb + static_cast<std::uint32_t>(l);
-            const float in = j < e ? 1.0f : 0.0f;
-            const float d0 = px[j] - x0, d1 = py[j] - x1, d2 = pz[j] - x2;
-            const float dd = d0 * d0 + d1 * d1 + d2 * d2;
-            const float q = std::sqrt(dd) * inv_r;
-            const float w = std::max(0.0f, 1.0f - q * q * q) * in; // Yu & Turk eq. 5, 0 beyond r
-            acc[0][l] += w;
-            acc[1][l] += w * d0;
-            acc[2][l] += w * d1;
-            acc[3][l] += w * d2;
-            acc[4][l] += w * d0 * d0;
-            acc[5][l] += w * d0 * d1;
-            acc[6][l] += w * d0 * d2;
-            acc[7][l] += w * d1 * d1;
-            acc[8][l] += w * d1 * d2;
-            acc[9][l] += w * d2 * d2;
-            acc[10][l] += dd < r2 ? in : 0.0f;
-          }
-        }
-      });
-#endif
-      float sum[11];
-      for (int k = 0; k < 11; ++k)
-        sum[k] = (acc[k][0] + acc[k][1]) + (acc[k][2] + acc[k][3]);
-      const float w_sum = sum[0], m1[3] = {sum[1], sum[2], sum[3]},
-                  m2[6] = {sum[4], sum[5], sum[6], sum[7], sum[8], sum[9]}, cnt = sum[10];
-      w_sum1[i] = w_sum;
-      m1_sum1[i] = {m1[0], m1[1], m1[2]};
-      const std::uint32_t c = static_cast<std::uint32_t>(cnt);
-      const float inv = 1.0f / w_sum, vs2 = static_cast<float>(vs * vs);
-      const float mean[3] = {m1[0] * inv, m1[1] * inv, m1[2] * inv}; // voxels
-      cov[i] = {(m2[0] * inv - mean[0] * mean[0]) * vs2, (m2[1] * inv - mean[0] * mean[1]) * vs2,
-                (m2[2] * inv - mean[0] * mean[2]) * vs2, (m2[3] * inv - mean[1] * mean[1]) * vs2,
-                (m2[4] * inv - mean[1] * mean[2]) * vs2, (m2[5] * inv - mean[2] * mean[2]) * vs2};
-      offset[i] = {static_cast<float>(mean[0] * vs), static_cast<float>(mean[1] * vs),
-                   static_cast<float>(mean[2] * vs)};
-      count[i] = c > 0 ? c - 1 : 0;
-      const float pull = std::sqrt(offset[i][0] * offset[i][0] + offset[i][1] * offset[i][1] +
-                                   offset[i][2] * offset[i][2]);
-      deep[i] = h_interior_vox > 0.0 && c >= kDeepFill * full_count && pull < kDeepPull;
-      // Below the free-surface layers (short pull, nearly full neighbourhood) an isotropic
-      // kernel is what Yu & Turk's construction gives anyway; the interior radius keeps it
-      // from reaching the surface zone it would only blur.
-      if (h_interior_vox > 0.0 && c >= kBelowSurfaceFill * full_count && pull < kSurfacePull)
-        deep[i] = 1;
-      if (deep[i]) offset[i] = {0.0f, 0.0f, 0.0f};
     }
   });
 
@@ -474,107 +578,58 @@ std::size_t set_anisotropic(detail::KernelSet& k, const ReconstructionSettings& 
   // kernel never shapes the surface).
   std::vector<Vec3f> centre = x;
   if (s.lambda > 0.0) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& range) {
-      for (std::size_t i = range.begin(); i != range.end(); ++i) {
-        if (deep[i]) continue;
-        const Vec3f xi = x[i];
-        const auto& m = offset[i];
-        const float len = std::sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
-        const bool layer = s.bias_correction && len > kSurfacePull;
-        const float scale = static_cast<float>(vs / kLayerWidth);
-        const float nrm[3] = {layer ? m[0] / len : 0.0f, layer ? m[1] / len : 0.0f,
-                              layer ? m[2] / len : 0.0f};
-        // The layer window is re-centred on the layer found so far (a particle that sits above
-        // its layer must not pick the neighbours at its own height): kLayerIterations passes.
-        float w_sum = 0.0f, m1[3] = {0, 0, 0};
-        float h0 = 0.0f; // normal offset of the window centre, voxels
-        const float rs = layer ? rs_vox : rf, inv_rs = 1.0f / rs;
-        const float x0 = px[i], x1 = py[i], x2 = pz[i];
-        const float n0 = nrm[0] * scale, n1 = nrm[1] * scale, n2 = nrm[2] * scale;
-        // Without the layer window the weights are pass 1's (radius r, layer factor 1): its
-        // sums are reused.
-        const int iterations = layer ? kLayerIterations : 0;
-        if (!layer) {
-          w_sum = w_sum1[i];
-          m1[0] = m1_sum1[i][0];
-          m1[1] = m1_sum1[i][1];
-          m1[2] = m1_sum1[i][2];
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells, 8), [&](const auto& range) {
+      detail::RowTable rows(grid, table_radius);
+      std::vector<Run> runs;
+      for (std::size_t cell = range.begin(); cell != range.end(); ++cell) {
+        bool home = false;
+        for (std::size_t i = grid.starts()[cell]; i != grid.starts()[cell + 1]; ++i) {
+          if (deep[i]) continue;
+          const Vec3f xi = x[i];
+          const auto& m = offset[i];
+          const float len = std::sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+          const bool layer = s.bias_correction && len > kSurfacePull;
+          const float scale = static_cast<float>(vs / kLayerWidth);
+          const float nrm[3] = {layer ? m[0] / len : 0.0f, layer ? m[1] / len : 0.0f,
+                                layer ? m[2] / len : 0.0f};
+          // The layer window is re-centred on the layer found so far (a particle that sits above
+          // its layer must not pick the neighbours at its own height): kLayerIterations passes.
+          float w_sum = 0.0f, m1[3] = {0, 0, 0};
+          float h0 = 0.0f; // normal offset of the window centre, voxels
+          const float rs = layer ? rs_vox : rf, inv_rs = 1.0f / rs;
+          const float x0 = px[i], x1 = py[i], x2 = pz[i];
+          const float n0 = nrm[0] * scale, n1 = nrm[1] * scale, n2 = nrm[2] * scale;
+          // Without the layer window the weights are pass 1's (radius r, layer factor 1): its
+          // sums are reused.
+          const int iterations = layer ? kLayerIterations : 0;
+          if (!layer) {
+            w_sum = w_sum1[i];
+            m1[0] = m1_sum1[i][0];
+            m1[1] = m1_sum1[i][1];
+            m1[2] = m1_sum1[i][2];
+          }
+          for (int it = 0; it < iterations; ++it) {
+            w_sum = 0.0f;
+            m1[0] = m1[1] = m1[2] = 0.0f;
+            const float hs = h0 * scale;
+            if (!home) rows.set_home(grid.cell_coords(cell));
+            home = true;
+            runs.clear();
+            rows.for_each_run(xi, rs, [&](std::uint32_t b, std::uint32_t e) {
+              runs.push_back({b, e});
+            });
+            float sums[4];
+            layer_sums(runs, px.data(), py.data(), pz.data(), x0, x1, x2, inv_rs, n0, n1, n2, hs,
+                       sums);
+            w_sum = sums[0];
+            m1[0] = sums[1];
+            m1[1] = sums[2];
+            m1[2] = sums[3];
+            h0 = (m1[0] * nrm[0] + m1[1] * nrm[1] + m1[2] * nrm[2]) / w_sum;
+          }
+          const float lambda = static_cast<float>(s.lambda) / w_sum;
+          centre[i] = {xi[0] + lambda * m1[0], xi[1] + lambda * m1[1], xi[2] + lambda * m1[2]};
         }
-        for (int it = 0; it < iterations; ++it) {
-          w_sum = 0.0f;
-          m1[0] = m1[1] = m1[2] = 0.0f;
-          const float hs = h0 * scale;
-#if defined(__SSE2__)
-          // Lane-blocked as pass 1 (slots past the row's end masked to weight 0).
-          __m128 A[4] = {_mm_setzero_ps(), _mm_setzero_ps(), _mm_setzero_ps(), _mm_setzero_ps()};
-          const __m128 X0 = _mm_set1_ps(x0), X1 = _mm_set1_ps(x1), X2 = _mm_set1_ps(x2);
-          const __m128 IR = _mm_set1_ps(inv_rs), ONE = _mm_set1_ps(1.0f), ZERO = _mm_setzero_ps();
-          const __m128 N0 = _mm_set1_ps(n0), N1 = _mm_set1_ps(n1), N2 = _mm_set1_ps(n2);
-          const __m128 HS = _mm_set1_ps(hs), C16 = _mm_set1_ps(0.0625f);
-          const __m128i LANE = _mm_set_epi32(3, 2, 1, 0);
-          grid.for_each_run(xi, rs, [&](std::uint32_t b, std::uint32_t e) {
-            const __m128i E = _mm_set1_epi32(static_cast<int>(e));
-            for (std::uint32_t jb = b; jb < e; jb += kLanes) {
-              const __m128 in = _mm_castsi128_ps(
-                  _mm_cmplt_epi32(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(jb)), LANE), E));
-              const __m128 d0 = _mm_sub_ps(_mm_loadu_ps(px.data() + jb), X0);
-              const __m128 d1 = _mm_sub_ps(_mm_loadu_ps(py.data() + jb), X1);
-              const __m128 d2 = _mm_sub_ps(_mm_loadu_ps(pz.data() + jb), X2);
-              const __m128 dd = _mm_add_ps(_mm_add_ps(_mm_mul_ps(d0, d0), _mm_mul_ps(d1, d1)),
-                                           _mm_mul_ps(d2, d2));
-              const __m128 q = _mm_mul_ps(_mm_sqrt_ps(dd), IR);
-              __m128 w = _mm_and_ps(
-                  _mm_max_ps(ZERO, _mm_sub_ps(ONE, _mm_mul_ps(_mm_mul_ps(q, q), q))), in);
-              const __m128 h =
-                  _mm_sub_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(d0, N0), _mm_mul_ps(d1, N1)),
-                                        _mm_mul_ps(d2, N2)),
-                             HS);
-              // Layer weight (1 + h^2/16)^-16, as in the scalar loop below.
-              const __m128 g = _mm_div_ps(ONE, _mm_add_ps(ONE, _mm_mul_ps(_mm_mul_ps(C16, h), h)));
-              const __m128 g2 = _mm_mul_ps(g, g), g4 = _mm_mul_ps(g2, g2), g8 = _mm_mul_ps(g4, g4);
-              w = _mm_mul_ps(w, _mm_mul_ps(g8, g8));
-              A[0] = _mm_add_ps(A[0], w);
-              A[1] = _mm_add_ps(A[1], _mm_mul_ps(w, d0));
-              A[2] = _mm_add_ps(A[2], _mm_mul_ps(w, d1));
-              A[3] = _mm_add_ps(A[3], _mm_mul_ps(w, d2));
-            }
-          });
-          float lane[4][kLanes];
-          for (int k = 0; k < 4; ++k)
-            _mm_storeu_ps(lane[k], A[k]);
-          w_sum = (lane[0][0] + lane[0][1]) + (lane[0][2] + lane[0][3]);
-          for (int k = 0; k < 3; ++k)
-            m1[k] = (lane[k + 1][0] + lane[k + 1][1]) + (lane[k + 1][2] + lane[k + 1][3]);
-#else
-                    grid.for_each_run(xi, rs, [&](std::uint32_t b, std::uint32_t e) {
-            float ws = 0, s0 = 0, s1 = 0, s2 = 0;
-#pragma omp simd reduction(+ : ws, s0, s1, s2)
-            for (std::uint32_t j = b; j < e; ++j) {
-              const float d0 = px[j] - x0, d1 = py[j] - x1, d2 = pz[j] - x2;
-              const float dd = d0 * d0 + d1 * d1 + d2 * d2;
-              const float q = std::sqrt(dd) * inv_rs;
-              float w = std::max(0.0f, 1.0f - q * q * q);       // eq. 5 weight, 0 beyond rs
-              const float h = d0 * n0 + d1 * n1 + d2 * n2 - hs; // 0 unless layer
-              // Layer weight (1 + h^2/16)^-16, a stand-in for exp(-h^2) (equal to 1e-2 up to
-              // h = 1.5) that needs no libm call and vectorises.
-              const float g = 1.0f / (1.0f + 0.0625f * h * h);
-              const float g2 = g * g, g4 = g2 * g2, g8 = g4 * g4;
-              w *= g8 * g8;
-              ws += w;
-              s0 += w * d0;
-              s1 += w * d1;
-              s2 += w * d2;
-            }
-            w_sum += ws;
-            m1[0] += s0;
-            m1[1] += s1;
-            m1[2] += s2;
-          });
-#endif
-          h0 = (m1[0] * nrm[0] + m1[1] * nrm[1] + m1[2] * nrm[2]) / w_sum;
-        }
-        const float lambda = static_cast<float>(s.lambda) / w_sum;
-        centre[i] = {xi[0] + lambda * m1[0], xi[1] + lambda * m1[1], xi[2] + lambda * m1[2]};
       }
     });
   }
@@ -795,9 +850,16 @@ SurfaceResult reconstruct_surface(const cache::ParticleFrame& frame,
 
   // Clean-up (positions still in local voxel units).
   phase = Clock::now();
+  // Metrics of the final mesh when the clean-up check already computed them (local voxel
+  // units; scaled to metres at the end instead of a second pass over the mesh).
+  bool have_metrics = false;
+  MeshMetrics metrics;
   if (s.cleanup && !mesh.triangles.empty()) {
     const MeshMetrics before = compute_metrics(mesh);
+    metrics = before;
+    have_metrics = true;
     if (!before.manifold || !before.closed || has_degenerate_faces(mesh)) {
+      have_metrics = false;
       TriangleMesh original = mesh;
       const cgal::RepairStats stats = cgal::repair(mesh);
       const MeshMetrics after = compute_metrics(mesh);
@@ -814,9 +876,14 @@ SurfaceResult reconstruct_surface(const cache::ParticleFrame& frame,
       result.warnings.push_back(note.str());
     }
   }
-  if (s.smoothing_iterations > 0) cgal::smooth(mesh, s.smoothing_iterations);
-  if (s.decimation_ratio < 1.0 || s.decimation_error > 0.0)
+  if (s.smoothing_iterations > 0) {
+    cgal::smooth(mesh, s.smoothing_iterations);
+    have_metrics = false;
+  }
+  if (s.decimation_ratio < 1.0 || s.decimation_error > 0.0) {
     cgal::decimate(mesh, s.decimation_ratio, s.decimation_error / effective_voxel(s));
+    have_metrics = false;
+  }
   result.seconds.cleanup = seconds(phase);
 
   // Vertex normals from grad c and velocities, sampled trilinearly in the local grid.
@@ -897,7 +964,14 @@ SurfaceResult reconstruct_surface(const cache::ParticleFrame& frame,
     });
   }
 
-  result.metrics = compute_metrics(mesh);
+  if (have_metrics) {
+    // Area and volume are translation invariant (compute_metrics takes its origin at a vertex).
+    metrics.area *= p.voxel * p.voxel;
+    metrics.volume *= p.voxel * p.voxel * p.voxel;
+    result.metrics = metrics;
+  } else {
+    result.metrics = compute_metrics(mesh);
+  }
   if (mesh.triangles.empty())
     result.warnings.push_back("empty mesh: the colour field never reaches 1/2 (too few or too "
                               "sparse particles)");

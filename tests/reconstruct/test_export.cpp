@@ -1,12 +1,15 @@
 // Export, read-back, vertex attributes, scale invariance, thread-count determinism, resume.
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
 #include <thread>
 
+#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
 #include "support.h"
@@ -63,6 +66,136 @@ TEST(ReconstructExport, EveryFormatReadsBackWithTheSameCounts) {
   ASSERT_GE(glb.size(), 12u);
   EXPECT_EQ(glb.substr(0, 4), "glTF");
   EXPECT_EQ(static_cast<int>(glb[4]), 2);
+}
+
+std::uint32_t u32(const std::string& b, std::size_t at) {
+  std::uint32_t v = 0;
+  std::memcpy(&v, b.data() + at, 4); // the test hosts are little-endian, as GLB is
+  return v;
+}
+
+// The GLB tait writes itself: container structure (glTF 2.0 specification, section 4.4), every
+// accessor inside its bufferView and the buffer, and the _VELOCITY attribute holding the
+// mesh's velocities bit for bit.
+TEST(ReconstructExport, GlbIsWellFormedAndCarriesVelocity) {
+  const cache::ParticleFrame frame = test::lattice_sphere(0.02, 8.0, kCentre);
+  const SurfaceResult r = reconstruct_surface(frame, ReconstructionSettings{});
+  ASSERT_GT(r.metrics.triangles, 0u);
+  ASSERT_EQ(r.mesh.velocities.size(), r.mesh.positions.size());
+  const fs::path path = scratch("glb") / "sphere.glb";
+  export_mesh(path.string(), r.mesh, MeshFormat::glb);
+  const std::string b = bytes(path);
+
+  // Header and chunks.
+  ASSERT_GE(b.size(), 28u);
+  EXPECT_EQ(b.substr(0, 4), "glTF");
+  EXPECT_EQ(u32(b, 4), 2u);
+  EXPECT_EQ(u32(b, 8), b.size());
+  const std::uint32_t json_length = u32(b, 12);
+  EXPECT_EQ(b.substr(16, 4), "JSON");
+  EXPECT_EQ(json_length % 4, 0u);
+  ASSERT_LE(20 + json_length + 8, b.size());
+  const std::size_t bin_at = 20 + json_length;
+  const std::uint32_t bin_length = u32(b, bin_at);
+  EXPECT_EQ(b.substr(bin_at + 4, 4), std::string("BIN\0", 4));
+  EXPECT_EQ(bin_length % 4, 0u);
+  EXPECT_EQ(bin_at + 8 + bin_length, b.size());
+  const std::string bin = b.substr(bin_at + 8, bin_length);
+
+  const auto doc = nlohmann::json::parse(b.substr(20, json_length));
+  EXPECT_EQ(doc["asset"]["version"], "2.0");
+  ASSERT_EQ(doc["buffers"].size(), 1u);
+  EXPECT_LE(doc["buffers"][0]["byteLength"].get<std::size_t>(), bin.size());
+  EXPECT_FALSE(doc["buffers"][0].contains("uri")); // the GLB-stored buffer
+  const std::size_t buffer_length = doc["buffers"][0]["byteLength"];
+  for (const auto& view : doc["bufferViews"]) {
+    const std::size_t offset = view.value("byteOffset", 0), length = view["byteLength"];
+    EXPECT_EQ(offset % 4, 0u);
+    EXPECT_LE(offset + length, buffer_length);
+  }
+  // Accessors: count matches the mesh, fits in its view.
+  const std::size_t nv = r.mesh.positions.size();
+  for (const auto& a : doc["accessors"]) {
+    const auto& view = doc["bufferViews"][a["bufferView"].get<std::size_t>()];
+    const std::size_t components = a["type"] == "VEC3" ? 3 : 1;
+    EXPECT_EQ(a["componentType"].get<int>() == 5126 || a["componentType"].get<int>() == 5125, true);
+    EXPECT_LE(a.value("byteOffset", 0) + a["count"].get<std::size_t>() * components * 4,
+              view["byteLength"].get<std::size_t>());
+  }
+  ASSERT_EQ(doc["meshes"].size(), 1u);
+  const auto& prim = doc["meshes"][0]["primitives"][0];
+  EXPECT_EQ(prim.value("mode", 4), 4);
+  const auto& attributes = prim["attributes"];
+  ASSERT_TRUE(attributes.contains("POSITION"));
+  ASSERT_TRUE(attributes.contains("NORMAL"));
+  ASSERT_TRUE(attributes.contains("_VELOCITY"));
+  const auto accessor = [&](const nlohmann::json& index) {
+    return doc["accessors"][index.get<std::size_t>()];
+  };
+  const auto indices = accessor(prim["indices"]);
+  EXPECT_EQ(indices["count"].get<std::size_t>(), 3 * r.mesh.triangles.size());
+  EXPECT_EQ(indices["componentType"], 5125);
+  EXPECT_EQ(indices["type"], "SCALAR");
+  const auto position = accessor(attributes["POSITION"]);
+  EXPECT_EQ(position["count"].get<std::size_t>(), nv);
+  ASSERT_TRUE(position.contains("min") && position.contains("max"));
+  for (const char* name : {"NORMAL", "_VELOCITY"}) {
+    EXPECT_EQ(accessor(attributes[name])["count"].get<std::size_t>(), nv) << name;
+    EXPECT_EQ(accessor(attributes[name])["type"], "VEC3") << name;
+  }
+
+  // Reads a float VEC3 accessor back from the BIN chunk.
+  const auto read_vec3 = [&](const nlohmann::json& a) {
+    const auto& view = doc["bufferViews"][a["bufferView"].get<std::size_t>()];
+    const std::size_t at = view.value("byteOffset", 0) + a.value("byteOffset", 0);
+    const std::size_t stride = view.value("byteStride", 12);
+    std::vector<std::array<float, 3>> out(a["count"].get<std::size_t>());
+    for (std::size_t v = 0; v < out.size(); ++v)
+      std::memcpy(out[v].data(), bin.data() + at + v * stride, 12);
+    return out;
+  };
+  const auto velocity = read_vec3(accessor(attributes["_VELOCITY"]));
+  double speed = 0.0;
+  for (std::size_t v = 0; v < nv; ++v) {
+    for (int a = 0; a < 3; ++a)
+      ASSERT_EQ(velocity[v][a], r.mesh.velocities[v][a]) << "vertex " << v;
+    speed = std::max(speed, std::hypot(double(velocity[v][0]), double(velocity[v][2])));
+  }
+  EXPECT_GT(speed, 1.0); // the sphere rotates: the attribute is not all zeros
+  // POSITION: the mesh's positions (as floats), min/max their bounds; indices the triangles.
+  const auto positions = read_vec3(position);
+  for (int a = 0; a < 3; ++a) {
+    float lo = positions[0][a], hi = positions[0][a];
+    for (std::size_t v = 0; v < nv; ++v) {
+      ASSERT_EQ(positions[v][a], static_cast<float>(r.mesh.positions[v][a]));
+      lo = std::min(lo, positions[v][a]);
+      hi = std::max(hi, positions[v][a]);
+    }
+    EXPECT_EQ(position["min"][a].get<float>(), lo);
+    EXPECT_EQ(position["max"][a].get<float>(), hi);
+  }
+  const auto& index_view = doc["bufferViews"][indices["bufferView"].get<std::size_t>()];
+  const std::size_t index_at = index_view.value("byteOffset", 0) + indices.value("byteOffset", 0);
+  for (std::size_t f = 0; f < r.mesh.triangles.size(); ++f)
+    for (int k = 0; k < 3; ++k)
+      ASSERT_EQ(u32(bin, index_at + 4 * (3 * f + k)), r.mesh.triangles[f][k]);
+
+  // `tait info` reports the attribute.
+  const MeshSummary m = summarize_mesh_file(path.string());
+  EXPECT_NE(std::find(m.vertex_attributes.begin(), m.vertex_attributes.end(), "velocity"),
+            m.vertex_attributes.end());
+}
+
+TEST(ReconstructExport, EmptyMeshGivesAValidGlb) {
+  const fs::path path = scratch("glb_empty") / "empty.glb";
+  export_mesh(path.string(), TriangleMesh{}, MeshFormat::glb);
+  const std::string b = bytes(path);
+  ASSERT_GE(b.size(), 20u);
+  EXPECT_EQ(u32(b, 8), b.size());
+  EXPECT_EQ(20 + u32(b, 12), b.size()); // JSON chunk only: no buffer
+  const auto doc = nlohmann::json::parse(b.substr(20));
+  EXPECT_EQ(doc["asset"]["version"], "2.0");
+  EXPECT_FALSE(doc.contains("meshes"));
 }
 
 TEST(ReconstructExport, UnreadableMeshIsAnInputError) {

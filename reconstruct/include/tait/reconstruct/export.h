@@ -21,11 +21,12 @@ MeshFormat parse_mesh_format(const std::string& name);
 std::string mesh_format_extension(MeshFormat format);
 
 /// Writes the mesh atomically (temporary file, then rename). PLY is binary little-endian with
-/// x y z, nx ny nz and vx vy vz (when present) per vertex; OBJ and GLB carry normals; STL carries
-/// face normals only (the format has no vertex sharing or attributes). OBJ, GLB and STL go
-/// through assimp (exporter ids "objnomtl", "glb2" -- "glb" would write glTF 1.0 --, "stlb").
-/// Throws tait::RunError when the file cannot be written, tait::InputError for a mesh with
-/// non-finite values.
+/// x y z, nx ny nz and vx vy vz (when present) per vertex. GLB is binary glTF 2.0 written by
+/// tait (assimp's exporter is slow and cannot write custom attributes): POSITION, NORMAL and the
+/// application-specific attribute _VELOCITY (m/s, when present), UNSIGNED_INT indices. OBJ
+/// carries normals, STL face normals only (the format has no vertex sharing or attributes); both
+/// go through assimp (exporter ids "objnomtl", "stlb"). Throws tait::RunError when the file
+/// cannot be written, tait::InputError for a mesh with non-finite values.
 void export_mesh(const std::string& path, const TriangleMesh& mesh, MeshFormat format);
 
 } // namespace tait::reconstruct

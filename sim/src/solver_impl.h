@@ -108,6 +108,11 @@ inline constexpr std::size_t kGrain = 256;
 // doubles), one AVX register or two SSE registers; rows hold ~20 candidates, so wider blocks
 // would waste most lanes of a row's last block.
 template <typename Real> inline constexpr int kPairLanes = static_cast<int>(32 / sizeof(Real));
+// Where a wall clamp puts a particle, in spacings inside the wall plane: near the distance at
+// which a flat boundary layer pushes hardest (sum_b -g(r) dy over the layer, per unit pressure
+// term, for the cubic spline at support 2 spacings: 0.15 at 0.05 s, 0.66 at 0.25 s, 1.01 at
+// 0.5 s, 1.05 at 0.6 s, 0.58 at the 1.1 s wall gap), and short of the gap at which fluid rests.
+inline constexpr double kClampInset = 0.5;
 // Fixed block size of the deterministic reductions (the split tree depends only on n).
 inline constexpr std::size_t kReduceGrain = 2048;
 // Grid cells allowed per particle before cells grow beyond the support radius: the cell tables
@@ -532,10 +537,39 @@ private:
     grid_ = NeighbourGrid<Real>(grid_lower(), grid_upper(), Real(H_),
                                 std::max(kMinCells, kCellsPerParticle * n_));
     sort_particles();
+    if (separate_coincident()) sort_particles();
     evaluate_forces();
     const Extremes e = reduce_extremes();
     v2max_ = e.v2max;
     a2max_ = e.a2max;
+  }
+
+  // Particles handed over at exactly the same position would never separate: every pair term
+  // is along x_i - x_j = 0, and identical particles feel identical forces from the rest. The
+  // k-th duplicate of a position (k >= 1, in sorted order) is moved to a point of a Fibonacci
+  // spiral at radius s (3k / 4 pi)^(1/3), the radius of k particles' rest volume, so a pile of
+  // duplicates starts spread over about the volume it would fill. Returns whether any moved.
+  bool separate_coincident() {
+    std::vector<std::uint32_t> rank(n_, 0);
+    bool any = false;
+    for (std::size_t i = 0; i < n_; ++i)
+      grid_.for_each_neighbour(i, [&](std::size_t j, Real r2) {
+        if (j < i && r2 == Real(0)) ++rank[i], any = true;
+      });
+    if (!any) return false;
+    const double s = scene_.particle_spacing;
+    const double golden = kPi<double> * (3.0 - std::sqrt(5.0));
+    for (std::size_t i = 0; i < n_; ++i) {
+      if (rank[i] == 0) continue;
+      const double k = rank[i];
+      const double radius = s * std::cbrt(3.0 * k / (4.0 * kPi<double>));
+      const double cz = 1.0 - 2.0 * std::fmod(k * 0.6180339887498949, 1.0);
+      const double sz = std::sqrt(std::max(0.0, 1.0 - cz * cz)), phi = golden * k;
+      x_[i] = Real(double(x_[i]) + radius * sz * std::cos(phi));
+      y_[i] = Real(double(y_[i]) + radius * sz * std::sin(phi));
+      z_[i] = Real(double(z_[i]) + radius * cz);
+    }
+    return true;
   }
 
   // ---------------------------------------------------------------------------------------
@@ -566,6 +600,7 @@ private:
     const Real dt = Real(dt_double), half = Real(0.5) * dt;
     const bool walls = (pair_mask_ & kWallsBit) != 0;
     const Real ex = Real(extent_[0]), ey = Real(extent_[1]), ez = Real(extent_[2]);
+    const Real inset = Real(kClampInset * scene_.particle_spacing);
     std::atomic<std::uint64_t> clamps{0};
     // Kick and drift.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, kGrain * 4),
@@ -590,8 +625,9 @@ private:
                         }
                         if (walls) {
                           for (std::size_t i = r.begin(); i != r.end(); ++i)
-                            local += clamp_axis(X[i], VX[i], ex) + clamp_axis(Y[i], VY[i], ey) +
-                                     clamp_axis(Z[i], VZ[i], ez);
+                            local += clamp_axis(X[i], VX[i], ex, inset) +
+                                     clamp_axis(Y[i], VY[i], ey, inset) +
+                                     clamp_axis(Z[i], VZ[i], ez, inset);
                         }
                         if (local) clamps += local;
                       });
@@ -616,16 +652,20 @@ private:
   }
 
   // Last line of defence for "no particle passes a wall": a particle the boundary forces did
-  // not stop is put back on the wall plane with its outward velocity removed, and counted
-  // (run.json wall_clamps). Akinci boundaries make this rare; it is never silent.
-  static unsigned clamp_axis(Real& x, Real& v, Real extent) {
+  // not stop is put back kClampInset spacings inside the wall plane with its outward velocity
+  // removed, and counted (run.json wall_clamps). Akinci boundaries make this rare; it is never
+  // silent. Not onto the plane itself: there every boundary neighbour lies in the particle's
+  // own plane, so the boundary force has no component back into the fluid and the particle
+  // stays stuck on the wall (measured: 20 particles placed on a wall were clamped 1.26 million
+  // times in 0.2 s).
+  static unsigned clamp_axis(Real& x, Real& v, Real extent, Real inset) {
     if (x < Real(0)) {
-      x = Real(0);
+      x = inset;
       if (v < Real(0)) v = Real(0);
       return 1;
     }
     if (x > extent) {
-      x = extent;
+      x = extent - inset;
       if (v > Real(0)) v = Real(0);
       return 1;
     }

@@ -34,7 +34,9 @@ template <typename Real> struct CubicSpline {
   Real value(Real /*r2*/, Real r) const {
     const Real q = r * inv_radius;
     const Real inner = sigma * (Real(6) * q * q * q - Real(6) * q * q + Real(1));
-    const Real t = std::max(Real(1) - q, Real(0));
+    // 1 - r/H is not exactly 0 at r = H when r * (1/H) rounds below 1 (with FMA contraction
+    // it is the exact residual, ~1e-16): compare r itself so W is exactly 0 from H on.
+    const Real t = r < radius ? std::max(Real(1) - q, Real(0)) : Real(0);
     const Real outer = Real(2) * sigma * t * t * t;
     return q <= Real(0.5) ? inner : outer;
   }
@@ -43,7 +45,7 @@ template <typename Real> struct CubicSpline {
     const Real q = r * inv_radius;
     const Real s = sigma * inv_radius * inv_radius;
     const Real inner = s * (Real(18) * q - Real(12));
-    const Real t = std::max(Real(1) - q, Real(0));
+    const Real t = r < radius ? std::max(Real(1) - q, Real(0)) : Real(0);
     const Real outer = Real(-6) * s * t * t / std::max(q, Real(0.5));
     return q <= Real(0.5) ? inner : outer;
   }
@@ -56,13 +58,15 @@ template <typename Real> struct Poly6 {
   explicit Poly6(Real support_radius)
       : radius(support_radius), radius2(support_radius * support_radius),
         sigma(Real(315) / (Real(64) * kPi<Real> * std::pow(support_radius, Real(9)))) {}
+  // The compare keeps W exactly 0 from H on: inlined into a caller, radius2 - r * r may be
+  // contracted to an FMA whose exact residual is ~1e-16 H^2 at r = H.
   Real value(Real r2, Real /*r*/) const {
-    const Real d = std::max(radius2 - r2, Real(0));
+    const Real d = r2 < radius2 ? std::max(radius2 - r2, Real(0)) : Real(0);
     return sigma * d * d * d;
   }
   /// W'(r)/r = -6 sigma (H^2 - r^2)^2.
   Real gradient_factor(Real r2, Real /*r*/) const {
-    const Real d = std::max(radius2 - r2, Real(0));
+    const Real d = r2 < radius2 ? std::max(radius2 - r2, Real(0)) : Real(0);
     return Real(-6) * sigma * d * d;
   }
 };

@@ -117,10 +117,37 @@ int run_reconstruct(const ReconstructOptions& options) {
     jobs.push_back(make_job(header.first.frame, options.input, stem));
   }
 
+  // Every selected cache frame's header (magic, metadata, sizes against the file size) is read
+  // before anything is written: a damaged frame in the middle of a folder is an input error
+  // that leaves the output folder untouched, not a failure after half the batch. (Faults only
+  // a full read finds, such as a missing attribute or a NaN, stop the batch at that frame; the
+  // frames finished before it are kept and recorded in report.json.)
+  if (fs::is_directory(options.input))
+    for (const FrameJob& job : jobs)
+      cache::read_frame_header(job.input);
+
+  // The output folder (and any missing parents). An unwritable destination is a failure while
+  // running (exit 1), not bad input. Folders created here are removed again if the command fails
+  // before writing anything into them, so a failed run leaves no trace.
+  std::vector<fs::path> created;
+  for (fs::path p = out_dir; !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+    created.push_back(p);
+    if (p == p.parent_path()) break;
+  }
   fs::create_directories(out_dir, ec);
   if (ec || !fs::is_directory(out_dir))
-    throw InputError(options.out + ": cannot create the output folder" +
-                     (ec ? ": " + ec.message() : std::string()));
+    throw RunError(options.out + ": cannot create the output folder" +
+                   (ec ? ": " + ec.message() : std::string(": not a folder")));
+  struct RemoveIfEmpty {
+    const std::vector<fs::path>& folders;
+    bool keep = false;
+    ~RemoveIfEmpty() {
+      std::error_code ignored;
+      if (!keep)
+        for (const fs::path& f : folders) // deepest first; fs::remove leaves non-empty ones
+          if (fs::is_directory(f, ignored) && fs::is_empty(f, ignored)) fs::remove(f, ignored);
+    }
+  } cleanup{created};
 
   const std::string report_path = (out_dir / "report.json").string();
   // Spacing for the report's voxel size in metres: the command line's, else the first cache's.
@@ -199,6 +226,7 @@ int run_reconstruct(const ReconstructOptions& options) {
         record(pending[k], std::move(outcome));
       });
   write_report();
+  cleanup.keep = true;
 
   std::ostringstream extra;
   const double wall = seconds_since(start);

@@ -1,6 +1,8 @@
 // Scene parsing and validation: every key, type and value check of a scene lives here.
 #include "tait/sim/scene.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -18,10 +20,19 @@ namespace {
 
 using nlohmann::json;
 
-// Largest number of fluid particles a scene may ask for. At ~100 bytes per particle this is
-// ~10 GB, well inside the 24 GiB of the reference machine; more is almost surely a typo in the
-// spacing and would otherwise fail late with bad_alloc.
-constexpr double kMaxFluidParticles = 1e8;
+// Peak memory of a run per particle, bytes, for the up-front check that a scene fits in memory
+// (a typo in the spacing would otherwise fail late with bad_alloc, or be killed by the OOM
+// killer, after minutes of sampling). Fluid: the solver's columns and grid (106 bytes in float,
+// 167 in double, measured at 130k particles, docs/scene-format.md "Precision") plus the initial
+// lattice sample (2 x 24 bytes) and one cache frame being written (48 bytes), rounded up.
+constexpr double kFluidBytesFloat = 210;
+constexpr double kFluidBytesDouble = 270;
+// Boundary (wall) particles: position and volume columns, their grid, and the initial sample.
+constexpr double kBoundaryBytes = 64;
+// Particle ids are int32 (cache attribute `id`), whatever the memory.
+constexpr double kMaxParticles = 2147483647.0;
+// Frame numbers are int; more than 10^7 frames (3.8 days at 30 fps) is surely a typo.
+constexpr double kMaxFrames = 1e7;
 // Support radius limits in spacings: below 1.5 a particle has too few neighbours for the kernel
 // sums to mean anything; above 4 the cost grows with the cube for no accuracy a WCSPH step uses.
 constexpr double kMinSupportSpacings = 1.5;
@@ -44,7 +55,8 @@ std::string type_name(const json& j) {
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t j = 0; j <= b.size(); ++j)
+    row[j] = j;
   for (std::size_t i = 1; i <= a.size(); ++i) {
     std::size_t diagonal = row[0];
     row[0] = i;
@@ -69,7 +81,8 @@ std::string did_you_mean(const std::string& key, const std::vector<std::string>&
 
 std::string join(const std::vector<std::string>& names) {
   std::string out;
-  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+  for (const std::string& n : names)
+    out += (out.empty() ? "" : ", ") + n;
   return out;
 }
 
@@ -88,7 +101,9 @@ public:
     }
   }
 
-  std::string child(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  std::string child(const std::string& key) const {
+    return path_.empty() ? key : path_ + "." + key;
+  }
   bool has(const std::string& key) const { return object_.contains(key); }
   const json& at(const std::string& key) const {
     if (!has(key)) fail(file_, child(key), "required key is missing");
@@ -135,8 +150,9 @@ public:
     }
     const json& j = object_.at(key);
     if (!j.is_array() || j.size() != 3)
-      fail(file_, child(key), "expected an array of 3 numbers [x, y, z], got " + type_name(j) +
-                                  (j.is_array() ? " of " + std::to_string(j.size()) : ""));
+      fail(file_, child(key),
+           "expected an array of 3 numbers [x, y, z], got " + type_name(j) +
+               (j.is_array() ? " of " + std::to_string(j.size()) : ""));
     Vec3 v{};
     for (int a = 0; a < 3; ++a)
       v[a] = number_value(j[a], child(key) + "[" + std::to_string(a) + "]");
@@ -172,10 +188,52 @@ std::string line_and_column(const std::string& text, std::size_t offset) {
   offset = std::min(offset, text.size());
   std::size_t line = 1, column = 1;
   for (std::size_t i = 0; i + 1 < offset; ++i) {
-    if (text[i] == '\n') ++line, column = 1;
-    else ++column;
+    if (text[i] == '\n')
+      ++line, column = 1;
+    else
+      ++column;
   }
   return "line " + std::to_string(line) + ", column " + std::to_string(column);
+}
+
+// Memory this process may still allocate, bytes: MemAvailable from /proc/meminfo (free plus
+// reclaimable page cache), else sysconf's free physical pages; capped by a cgroup v2 limit
+// (containers, CI runners) when one is set. 0 when nothing can be read.
+double available_memory_bytes() {
+  double available = 0;
+  {
+    std::ifstream meminfo("/proc/meminfo");
+    std::string key;
+    double kib = 0;
+    std::string unit;
+    while (meminfo >> key >> kib) {
+      std::getline(meminfo, unit);
+      if (key == "MemAvailable:") {
+        available = kib * 1024.0;
+        break;
+      }
+    }
+  }
+  if (available <= 0) {
+    const long pages = sysconf(_SC_AVPHYS_PAGES), page_size = sysconf(_SC_PAGESIZE);
+    if (pages > 0 && page_size > 0) available = double(pages) * double(page_size);
+  }
+  std::ifstream limit_file("/sys/fs/cgroup/memory.max"),
+      usage_file("/sys/fs/cgroup/memory.current");
+  double limit = 0, usage = 0;
+  if (limit_file >> limit && limit > 0) {
+    if (!(usage_file >> usage)) usage = 0;
+    const double room = std::max(0.0, limit - usage);
+    available = available > 0 ? std::min(available, room) : room;
+  }
+  return available;
+}
+
+std::string format_gigabytes(double bytes) {
+  char buffer[32];
+  const double gb = bytes / 1e9;
+  std::snprintf(buffer, sizeof buffer, gb >= 100 ? "%.3g" : gb >= 1 ? "%.1f" : "%.2g", gb);
+  return buffer;
 }
 
 } // namespace
@@ -188,11 +246,16 @@ const std::vector<Effect>& all_effects() {
 
 const char* effect_name(Effect e) {
   switch (e) {
-  case Effect::gravity: return "gravity";
-  case Effect::pressure: return "pressure";
-  case Effect::viscosity: return "viscosity";
-  case Effect::artificial_viscosity: return "artificial_viscosity";
-  case Effect::walls: return "walls";
+  case Effect::gravity:
+    return "gravity";
+  case Effect::pressure:
+    return "pressure";
+  case Effect::viscosity:
+    return "viscosity";
+  case Effect::artificial_viscosity:
+    return "artificial_viscosity";
+  case Effect::walls:
+    return "walls";
   }
   return "?";
 }
@@ -211,7 +274,8 @@ bool FluidBlock::contains(const Vec3& p) const {
     return true;
   }
   double d2 = 0;
-  for (int a = 0; a < 3; ++a) d2 += (p[a] - center[a]) * (p[a] - center[a]);
+  for (int a = 0; a < 3; ++a)
+    d2 += (p[a] - center[a]) * (p[a] - center[a]);
   return d2 <= radius * radius;
 }
 
@@ -247,10 +311,21 @@ Scene parse_scene(const std::string& text, const std::string& file) {
     root = json::parse(text);
   } catch (const json::parse_error& e) {
     std::string what = e.what();
-    // nlohmann's message starts "[json.exception.parse_error.101] parse error at line L, ..."
-    const std::size_t colon = what.find("parse error");
+    // nlohmann's message is "[json.exception.parse_error.101] parse error at line L, column C:
+    // syntax error ..."; keep only what went wrong (the position is given once, below).
+    std::size_t start = what.find("parse error");
+    if (start != std::string::npos && what.compare(start, 20, "parse error at line ") == 0) {
+      const std::size_t colon = what.find(": ", start);
+      if (colon != std::string::npos) start = colon + 2;
+    }
     throw InputError(file + ": malformed JSON at " + line_and_column(text, e.byte) + ": " +
-                     (colon == std::string::npos ? what : what.substr(colon)));
+                     (start == std::string::npos ? what : what.substr(start)));
+  } catch (const json::exception& e) {
+    // A number too large for a double ("1e999") is out_of_range.406, without a position.
+    std::string what = e.what();
+    const std::size_t bracket = what.find("] ");
+    throw InputError(file + ": malformed JSON: " +
+                     (bracket == std::string::npos ? what : what.substr(bracket + 2)));
   }
 
   Scene s;
@@ -278,9 +353,11 @@ Scene parse_scene(const std::string& text, const std::string& file) {
                   format_vec(s.container_min) + ", max " + format_vec(s.container_max) + ")");
   }
 
+  double fluid_volume = 0; // m^3, sum over blocks (overlaps counted twice: an upper bound)
   {
     const json& fluid = top.at("fluid");
-    require(fluid.is_array(), file, "fluid", "expected an array of blocks, got " + type_name(fluid));
+    require(fluid.is_array(), file, "fluid",
+            "expected an array of blocks, got " + type_name(fluid));
     require(!fluid.empty(), file, "fluid", "must list at least one block");
     double volume = 0;
     for (std::size_t i = 0; i < fluid.size(); ++i) {
@@ -322,10 +399,7 @@ Scene parse_scene(const std::string& text, const std::string& file) {
       block.velocity = b.vec3("velocity", {0, 0, 0});
       s.fluid.push_back(block);
     }
-    const double estimate = volume / std::pow(s.particle_spacing, 3);
-    require(estimate <= kMaxFluidParticles, file, "particle_spacing",
-            "the fluid blocks would hold about " + format_number(estimate) +
-                " particles, more than the limit of " + format_number(kMaxFluidParticles));
+    fluid_volume = volume;
   }
 
   // Effects before the material: which settings are required depends on them.
@@ -334,7 +408,8 @@ Scene parse_scene(const std::string& text, const std::string& file) {
     require(effects.is_array(), file, "effects",
             "expected an array of effect names, got " + type_name(effects));
     std::vector<std::string> known;
-    for (Effect e : all_effects()) known.emplace_back(effect_name(e));
+    for (Effect e : all_effects())
+      known.emplace_back(effect_name(e));
     for (std::size_t i = 0; i < effects.size(); ++i) {
       const std::string path = "effects[" + std::to_string(i) + "]";
       require(effects[i].is_string(), file, path,
@@ -357,10 +432,9 @@ Scene parse_scene(const std::string& text, const std::string& file) {
   s.gravity = top.vec3("gravity", s.gravity);
 
   {
-    const ObjectReader m = top.object("material", {"rest_density", "viscosity", "exponent",
-                                                    "stiffness", "speed_of_sound", "density_error",
-                                                    "max_speed", "negative_pressure",
-                                                    "artificial_viscosity"});
+    const ObjectReader m = top.object(
+        "material", {"rest_density", "viscosity", "exponent", "stiffness", "speed_of_sound",
+                     "density_error", "max_speed", "negative_pressure", "artificial_viscosity"});
     Material& mat = s.material;
     mat.rest_density = m.number("rest_density", mat.rest_density);
     require(mat.rest_density > 0, file, "material.rest_density",
@@ -381,8 +455,8 @@ Scene parse_scene(const std::string& text, const std::string& file) {
       require(mat.artificial_viscosity > 0, file, "material.artificial_viscosity",
               "the effect \"artificial_viscosity\" is listed, so alpha must be positive");
 
-    const int given = int(m.has("stiffness")) + int(m.has("speed_of_sound")) +
-                      int(m.has("density_error"));
+    const int given =
+        int(m.has("stiffness")) + int(m.has("speed_of_sound")) + int(m.has("density_error"));
     require(given <= 1, file, "material",
             "give at most one of stiffness, speed_of_sound and density_error");
     const double gamma = mat.exponent, rho0 = mat.rest_density;
@@ -399,18 +473,22 @@ Scene parse_scene(const std::string& text, const std::string& file) {
       const double eta = m.number("density_error", kDefaultDensityError);
       require(eta > 0 && eta < 1, file, "material.density_error",
               "must lie in (0, 1) (a fraction, 0.01 = 1%)");
-      // Default expected speed: free fall from the top of the highest fluid block to the
-      // container floor, plus the largest initial speed (a dam break never exceeds it much).
+      // Default expected speed: the dam-break front speed of shallow-water theory, 2 sqrt(g H)
+      // (Ritter 1892), for the height H of the highest fluid point above the container floor,
+      // plus the largest initial speed. It is sqrt(2) times the free-fall speed sqrt(2 g H),
+      // which this estimate used before and which real flows exceed by 2-2.5x at fronts and
+      // splashes (measured: 5.0 m/s in a 0.3 m dam break, free fall 2.4 m/s), so that a scene's
+      // density_error was overshot about 4-fold locally (33% peak compression at eta = 5%).
       double top_y = s.container_min[1], v0 = 0;
       for (const FluidBlock& b : s.fluid) {
-        top_y = std::max(top_y, b.shape == FluidBlock::Shape::box ? b.max[1]
-                                                                  : b.center[1] + b.radius);
+        top_y =
+            std::max(top_y, b.shape == FluidBlock::Shape::box ? b.max[1] : b.center[1] + b.radius);
         v0 = std::max(v0, std::sqrt(b.velocity[0] * b.velocity[0] + b.velocity[1] * b.velocity[1] +
                                     b.velocity[2] * b.velocity[2]));
       }
       const double g = std::sqrt(s.gravity[0] * s.gravity[0] + s.gravity[1] * s.gravity[1] +
                                  s.gravity[2] * s.gravity[2]);
-      const double fall = std::sqrt(2 * g * (top_y - s.container_min[1])) + v0;
+      const double fall = 2 * std::sqrt(g * (top_y - s.container_min[1])) + v0;
       mat.max_speed = m.number("max_speed", fall);
       require(mat.max_speed > 0, file, "material.max_speed",
               "must be positive (m/s); the scene has no gravity or motion to estimate it from");
@@ -420,20 +498,22 @@ Scene parse_scene(const std::string& text, const std::string& file) {
       mat.stiffness_source = "density_error";
     }
     if (!m.has("density_error"))
-      require(!m.has("max_speed"), file, "material.max_speed",
-              "is used only with density_error");
+      require(!m.has("max_speed"), file, "material.max_speed", "is used only with density_error");
     // Speed of sound of the Tait equation: c_s^2 = dp/drho at rho0 = gamma k / rho0.
     mat.speed_of_sound = std::sqrt(gamma * mat.stiffness / rho0);
   }
 
   if (top.has("time")) {
-    const ObjectReader t = top.object("time", {"duration", "fps", "cfl", "force_factor",
-                                                "viscous_factor", "dt_min", "dt_max"});
+    const ObjectReader t = top.object(
+        "time", {"duration", "fps", "cfl", "force_factor", "viscous_factor", "dt_min", "dt_max"});
     TimeSettings& ts = s.time;
     ts.duration = t.number("duration", ts.duration);
     require(ts.duration > 0, file, "time.duration", "must be positive (s)");
     ts.fps = t.number("fps", ts.fps);
     require(ts.fps > 0, file, "time.fps", "must be positive (frames per second)");
+    require(ts.duration * ts.fps <= kMaxFrames, file, "time",
+            "duration * fps = " + format_number(ts.duration * ts.fps) + " frames, more than " +
+                format_number(kMaxFrames));
     require(ts.frame_count() >= 2, file, "time",
             "duration * fps must give at least one frame after frame 0");
     ts.cfl = t.number("cfl", ts.cfl);
@@ -451,8 +531,8 @@ Scene parse_scene(const std::string& text, const std::string& file) {
   }
 
   if (top.has("solver")) {
-    const ObjectReader v = top.object("solver", {"kernel", "pressure_force", "precision",
-                                                  "support_radius"});
+    const ObjectReader v =
+        top.object("solver", {"kernel", "pressure_force", "precision", "support_radius"});
     SolverSettings& ss = s.solver;
     ss.kernel = v.string("kernel", "cubic_spline", false, {"cubic_spline", "muller"}) == "muller"
                     ? KernelFamily::muller
@@ -469,6 +549,33 @@ Scene parse_scene(const std::string& text, const std::string& file) {
             file, "solver.support_radius",
             "must lie in [" + format_number(kMinSupportSpacings) + ", " +
                 format_number(kMaxSupportSpacings) + "] particle spacings");
+  }
+
+  // Memory, estimated before anything is allocated: fluid lattice points (volume / dx^3) and,
+  // with walls, one layer of boundary particles on the container faces (area / dx^2).
+  {
+    const double dx = s.particle_spacing;
+    const double fluid = fluid_volume / (dx * dx * dx);
+    double boundary = 0;
+    if (s.effects.has(Effect::walls)) {
+      double n[3];
+      for (int a = 0; a < 3; ++a)
+        n[a] = (s.container_max[a] - s.container_min[a]) / dx + 1;
+      boundary = 2 * (n[0] * n[1] + n[1] * n[2] + n[0] * n[2]);
+    }
+    const double per_fluid =
+        s.solver.precision == Precision::double_precision ? kFluidBytesDouble : kFluidBytesFloat;
+    const double needed = fluid * per_fluid + boundary * kBoundaryBytes;
+    const std::string count =
+        "the fluid blocks would hold about " + format_number(fluid) + " particles" +
+        (boundary > 0 ? " and the walls about " + format_number(boundary) : std::string());
+    const double available = available_memory_bytes();
+    require(available <= 0 || needed <= available, file, "particle_spacing",
+            count + ", which needs about " + format_gigabytes(needed) + " GB of memory; " +
+                format_gigabytes(available) + " GB are available");
+    require(fluid <= kMaxParticles && boundary <= kMaxParticles, file, "particle_spacing",
+            count + ", more than the " + format_number(kMaxParticles) +
+                " that int32 particle ids can number");
   }
 
   if (top.has("reconstruction")) {

@@ -13,5 +13,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     (void)frame;
   } catch (const tait::InputError&) {
   }
+  // The header-only read (what `tait reconstruct` checks every frame with up front).
+  try {
+    const auto header = tait::cache::read_frame_header(path);
+    (void)header;
+  } catch (const tait::InputError&) {
+  }
   return 0;
 }

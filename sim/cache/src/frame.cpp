@@ -193,7 +193,10 @@ VdbLayout read_layout(const std::string& path) {
       throw InputError(path + ": file truncated: grid '" + grid.name + "' ends at byte " +
                        std::to_string(grid.end) + " but the file has " +
                        std::to_string(layout.file_size) + " bytes");
-    if (grid.begin < 0 || grid.block < grid.begin || grid.end < grid.block)
+    // A grid's data starts after its descriptor; all-zero offsets are what OpenVDB leaves when
+    // the offsets could not be written back (a write that failed part-way).
+    const std::int64_t descriptor_end = static_cast<std::int64_t>(in.tellg());
+    if (grid.begin < descriptor_end || grid.block < grid.begin || grid.end < grid.block)
       throw InputError(path + ": damaged offsets for grid '" + grid.name + "'");
     layout.grids.push_back(grid);
     in.seekg(grid.end); // descriptors follow each grid's data
@@ -274,6 +277,26 @@ void stamp_uuid(const std::string& path, const ContentHash& hash) {
   file.seekp(static_cast<std::streamoff>(kUuidOffset));
   file.write(uuid, kUuidLength);
   if (!file) throw RunError(path + ": cannot finalise cache file");
+}
+
+// OpenVDB's io::File::write does not check its stream: a disk that fills up, a quota or a
+// file-size limit leaves a short file and no error. The layout of a whole file ends exactly
+// where its last grid ends, with every offset filled in; anything else is an incomplete write.
+void verify_written(const std::string& path, const std::string& temporary) {
+  VdbLayout layout;
+  try {
+    layout = read_layout(temporary);
+  } catch (const InputError&) {
+    layout.grids.clear();
+  }
+  const bool whole = !layout.grids.empty() &&
+                     layout.grids.back().end == static_cast<std::int64_t>(layout.file_size);
+  std::error_code ec;
+  const auto size = fs::file_size(temporary, ec);
+  if (!whole)
+    throw RunError(path + ": cannot write cache frame: the file came out incomplete (" +
+                   std::to_string(ec ? 0 : size) +
+                   " bytes written; disk full, quota or file-size limit?)");
 }
 
 openvdb::GridPtrVecPtr read_grids(const std::string& path, bool metadata_only) {
@@ -458,6 +481,7 @@ void write_frame(const std::string& path, const ParticleFrame& frame,
                                   : openvdb::io::COMPRESS_ZIP);
           file.write({grid});
           file.close();
+          verify_written(path, temporary);
           stamp_uuid(temporary, hash);
         } catch (const openvdb::Exception& e) {
           throw RunError(path + ": cannot write cache frame: " + e.what());

@@ -7,9 +7,11 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <new>
 #include <numeric>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include "tait/cache/atomic_file.h"
 
@@ -72,6 +74,41 @@ bool known_type(const std::string& type) {
   return std::find(std::begin(names), std::end(names), type) != std::end(names);
 }
 
+// Size in bytes of a named scalar type (0 for an unknown name).
+std::size_t scalar_size(const std::string& type) {
+  if (type == "char" || type == "int8" || type == "uchar" || type == "uint8" ||
+      type == "unsigned_char")
+    return 1;
+  if (type == "short" || type == "int16" || type == "ushort" || type == "uint16" ||
+      type == "unsigned_short")
+    return 2;
+  if (type == "float" || type == "float32" || type == "int" || type == "int32" || type == "uint" ||
+      type == "uint32" || type == "unsigned_int")
+    return 4;
+  return known_type(type) ? 8 : 0;
+}
+
+// Bytes from the read position to the end of the file (the position is restored).
+std::size_t remaining_bytes(std::istream& in) {
+  const std::streampos here = in.tellg();
+  if (here < 0) return 0;
+  in.seekg(0, std::ios::end);
+  const std::streampos end = in.tellg();
+  in.seekg(here);
+  return end > here ? static_cast<std::size_t>(end - here) : 0;
+}
+
+// Whether `count` records can fit in the rest of the file: `binary_bytes` each in a binary
+// file, at least one character per number (`values` each) in a text file. A header that
+// declares more records than that is refused before anything is allocated for them (a damaged
+// count would otherwise ask for terabytes); the bound is loose for text, so a short text file
+// still gets the reader's precise message (line and property).
+bool records_fit(std::size_t count, std::size_t binary_bytes, std::size_t values, bool binary,
+                 std::size_t remaining) {
+  const std::size_t each = binary ? binary_bytes : std::max<std::size_t>(values, 1);
+  return each == 0 || count <= (remaining + 1) / each;
+}
+
 std::ifstream open_input(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open (" + std::strerror(errno) + ")");
@@ -111,7 +148,7 @@ struct SlotColumns {
   void reserve(std::size_t count) { n = count; }
   std::vector<double>& column(Slot slot) {
     auto& c = columns[slot];
-    if (c.empty()) c.assign(n, 0.0);
+    if (c.size() != n) c.assign(n, 0.0);
     return c;
   }
   bool has(Slot slot) const { return columns.count(slot) > 0; }
@@ -285,10 +322,24 @@ ParticleFrame read_ply(const std::string& path) {
   bool found_vertex = false;
   for (const PlyElement& element : elements) {
     const bool is_vertex = element.name == "vertex";
+    std::size_t record_bytes = 0;
+    for (const auto& property : element.properties)
+      record_bytes +=
+          scalar_size(property.count_type.empty() ? property.type : property.count_type);
+    if (!records_fit(element.count, record_bytes, element.properties.size(), !ascii,
+                     remaining_bytes(in)))
+      throw InputError(path + ": element '" + element.name + "' declares " +
+                       std::to_string(element.count) +
+                       " entries, more than the rest of the file can hold (" +
+                       std::to_string(remaining_bytes(in)) +
+                       " bytes): truncated file or wrong count in the header");
     if (is_vertex) {
       found_vertex = true;
       columns.reserve(element.count);
     }
+    // Binary records without properties take no bytes: nothing to read (and a damaged count
+    // must not spin through 10^12 empty records).
+    const std::size_t entries = ascii || record_bytes > 0 ? element.count : 0;
     std::vector<Slot> slots;
     for (const auto& property : element.properties)
       slots.push_back(is_vertex && property.count_type.empty() ? slot_for(property.name)
@@ -296,7 +347,7 @@ ParticleFrame read_ply(const std::string& path) {
     std::vector<std::vector<double>*> targets;
     for (Slot s : slots)
       targets.push_back(s == Slot::none ? nullptr : &columns.column(s));
-    for (std::size_t i = 0; i < element.count; ++i) {
+    for (std::size_t i = 0; i < entries; ++i) {
       std::istringstream words;
       if (ascii) {
         if (!next_line())
@@ -314,7 +365,7 @@ ParticleFrame read_ply(const std::string& path) {
         double value = 0;
         std::size_t items = 1;
         if (!property.count_type.empty()) {
-          if (!read_value(property.count_type, value) || value < 0)
+          if (!read_value(property.count_type, value) || !(value >= 0 && value <= 4294967295.0))
             throw InputError(path + ": element '" + element.name + "' entry " + std::to_string(i) +
                              ": bad list length for '" + property.name + "'");
           items = static_cast<std::size_t>(value);
@@ -374,6 +425,12 @@ public:
         std::string type;
         words >> n >> type;
         if (!words || !known_type(type)) fail("malformed POINTS line");
+        if (have_points) fail("a second POINTS section");
+        if (!records_fit(n, 3 * scalar_size(type), 3, binary_, remaining_bytes(in_)))
+          fail("POINTS declares " + std::to_string(n) +
+               " points, more than the rest of the file can hold (" +
+               std::to_string(remaining_bytes(in_)) +
+               " bytes): truncated file or wrong count in the header");
         columns.reserve(n);
         auto &x = columns.column(Slot::x), &y = columns.column(Slot::y),
              &z = columns.column(Slot::z);
@@ -409,6 +466,9 @@ public:
         words >> name >> type;
         if (!(words >> components)) components = 1;
         if (!known_type(type)) fail("unknown type in SCALARS " + name);
+        if (components < 1 || components > 4)
+          fail("SCALARS " + name + " has " + std::to_string(components) +
+               " components (1 to 4 allowed)");
         // A LOOKUP_TABLE line follows in the files ParaView writes; it is optional.
         std::streampos before = in_.tellg();
         std::string lookup;
@@ -433,7 +493,12 @@ public:
           int components = 0;
           std::size_t tuples = 0;
           h >> array_name >> components >> tuples >> type;
-          if (!h || !known_type(type)) fail("malformed FIELD array line");
+          if (!h || !known_type(type) || components < 1) fail("malformed FIELD array line");
+          if (tuples > 0 && !records_fit(tuples, components * scalar_size(type), components,
+                                         binary_, remaining_bytes(in_)))
+            fail("FIELD array " + array_name +
+                 " declares more values than the rest of the file "
+                 "can hold: truncated file or wrong count in the header");
           if (in_point_data_ && tuples == n)
             read_array(array_name, type, components, columns);
           else
@@ -677,9 +742,16 @@ void write_point_file(const std::string& path, const ParticleFrame& frame) {
 
 ParticleFrame read_point_file(const std::string& path) {
   const std::string ext = lower_extension(path);
-  if (ext == "ply") return read_ply(path);
-  if (ext == "vtk") return VtkReader(path).read();
-  if (ext == "xyz" || ext == "txt") return read_xyz(path);
+  try {
+    if (ext == "ply") return read_ply(path);
+    if (ext == "vtk") return VtkReader(path).read();
+    if (ext == "xyz" || ext == "txt") return read_xyz(path);
+  } catch (const std::bad_alloc&) {
+    // Counts are checked against the file size first; this is the last line of defence.
+    throw InputError(path + ": the point file's header asks for more memory than is available");
+  } catch (const std::length_error&) {
+    throw InputError(path + ": the point file's header declares an impossible size");
+  }
   throw InputError(path + ": unknown point file extension (expected .ply, .vtk or .xyz)");
 }
 

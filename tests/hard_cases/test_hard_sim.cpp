@@ -1,0 +1,149 @@
+// Hard cases for the solver (issue "hard cases stay numerically stable"): each scene must run
+// to its end with no NaN or Inf (the solver throws RunError if one appears), no particle
+// through a wall (escaped = 0; the wall clamps of the last line of defence are reported),
+// compression within 30% of rest density, and the time step not pinned at its floor. The
+// figures each case reached are printed as one "[ hard case ]" line (the run.json figures:
+// largest density error, smallest time step, particles lost).
+#include <gtest/gtest.h>
+
+#include "hard_sim_support.h"
+
+namespace tait::sim::hard {
+namespace {
+
+TEST(HardCases, BlocksCollidingHeadOnAtFiveMetresPerSecond) {
+  const Figures f =
+      run("head_on", scene(R"({"min": [0, 0, 0], "max": [1.0, 0.4, 0.3]})", 0.02,
+                           R"([{"box": {"min": [0.1, 0.0, 0.05], "max": [0.35, 0.2, 0.25]},
+                            "velocity": [5, 0, 0]},
+                           {"box": {"min": [0.65, 0.0, 0.05], "max": [0.9, 0.2, 0.25]},
+                            "velocity": [-5, 0, 0]}])",
+                           R"({"rest_density": 1000, "viscosity": 0.01, "max_speed": 10,
+                           "density_error": 0.01})",
+                           0.3));
+  expect_stable(f);
+}
+
+TEST(HardCases, BlockThrownIntoAWallAtTwentyMetresPerSecond) {
+  const Figures f =
+      run("into_wall", scene(R"({"min": [0, 0, 0], "max": [0.8, 0.5, 0.3]})", 0.02,
+                             R"([{"box": {"min": [0.3, 0.0, 0.05], "max": [0.5, 0.2, 0.25]},
+                              "velocity": [20, 0, 0]}])",
+                             R"({"rest_density": 1000, "viscosity": 0.01, "max_speed": 25,
+                             "density_error": 0.01})",
+                             0.15, 40));
+  expect_stable(f);
+}
+
+TEST(HardCases, DropFromThreeMetresIntoAShallowPool) {
+  const Figures f = run("drop_3m", scene(R"({"min": [0, 0, 0], "max": [0.6, 3.4, 0.6]})", 0.025,
+                                         R"([{"box": {"min": [0, 0, 0], "max": [0.6, 0.1, 0.6]}},
+                           {"sphere": {"center": [0.3, 3.2, 0.3], "radius": 0.1}}])",
+                                         kWater, 1.0, 10));
+  expect_stable(f);
+  EXPECT_GT(f.max_speed, 7.0); // it did fall ~3 m (free fall gives 7.7 m/s)
+}
+
+TEST(HardCases, ZeroViscosity) {
+  const Figures f =
+      run("inviscid",
+          scene(R"({"min": [0, 0, 0], "max": [0.6, 0.4, 0.3]})", 0.02,
+                R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.3, 0.3]}}])",
+                R"({"rest_density": 1000})", 0.5, 20, R"(["gravity", "pressure", "walls"])"));
+  expect_stable(f);
+  EXPECT_EQ(f.result.counters.evaluations[effect_index(Effect::viscosity)], 0u);
+}
+
+TEST(HardCases, VeryHighViscosityIsHeldByTheViscousStepLimit) {
+  // mu = 500 Pa s (thicker than honey): the viscous limit 0.125 h^2 rho0 / mu = 1e-4 s is then
+  // below the CFL limit (~3e-4 s) and binds.
+  const Figures f = run("honey", scene(R"({"min": [0, 0, 0], "max": [0.6, 0.4, 0.3]})", 0.02,
+                                       R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.3, 0.3]}}])",
+                                       R"({"rest_density": 1000, "viscosity": 500})", 0.3));
+  expect_stable(f);
+  std::size_t viscous_frames = 0;
+  for (const FrameRecord& r : f.result.frames)
+    viscous_frames += r.dt_limit == "viscous";
+  EXPECT_GT(viscous_frames, f.result.frames.size() / 2);
+}
+
+TEST(HardCases, VeryStiffFluid) {
+  const Figures f = run("stiff", scene(R"({"min": [0, 0, 0], "max": [0.6, 0.4, 0.3]})", 0.025,
+                                       R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.3, 0.3]}}])",
+                                       R"({"rest_density": 1000, "viscosity": 0.01,
+                                           "density_error": 0.001})",
+                                       0.3));
+  expect_stable(f);
+  EXPECT_LT(f.density_error_max, 0.02); // stiff means little compression
+}
+
+TEST(HardCases, VerySoftFluid) {
+  const Figures f = run("soft", scene(R"({"min": [0, 0, 0], "max": [0.6, 0.4, 0.3]})", 0.02,
+                                      R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.3, 0.3]}}])",
+                                      R"({"rest_density": 1000, "viscosity": 0.01,
+                                          "density_error": 0.05})",
+                                      0.8));
+  expect_stable(f);
+}
+
+// Fluid put by hand where sampling never puts it: `on_walls` moves 20 particles onto the floor
+// plane and 20 onto the x = 0 wall plane (blocks touching the faces start one wall gap inside
+// them, docs/scene-format.md); otherwise 20 particles are put on top of one another. Runs
+// 0.5 s and returns the largest density error at the end.
+double run_placed(bool on_walls, const char* label) {
+  const Scene s =
+      parse_scene(scene(R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})", 0.02,
+                        R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.2, 0.2]}}])", kWater, 0.5),
+                  "placed.json");
+  Solver solver(s);
+  std::vector<Vec3> x = solver.positions(), v(x.size(), Vec3{0, 0, 0});
+  if (on_walls) {
+    for (std::size_t i = 0; i < 20; ++i)
+      x[i] = {x[i][0], 0.0, x[i][2]}; // on the floor
+    for (std::size_t i = 20; i < 40; ++i)
+      x[i] = {0.0, x[i][1], x[i][2]}; // on x = 0
+  } else {
+    for (std::size_t i = 40; i < 60; ++i)
+      x[i] = x[100]; // 20 duplicates of particle 100
+  }
+  solver.set_particles(x, v);
+  double largest = 0;
+  for (int k = 1; k <= 25; ++k) {
+    solver.advance_to(0.02 * k); // throws RunError on any NaN or Inf
+    const StateStats st = solver.stats();
+    largest = std::max(largest, st.density_error_max);
+    EXPECT_EQ(st.escaped, 0u) << "t = " << st.time;
+  }
+  const StateStats st = solver.stats();
+  std::printf("[ hard case ] %s: largest density error %.1f%% over the run, %.1f%% at 0.5 s; "
+              "wall clamps %llu\n",
+              label, 100 * largest, 100 * st.density_error_max,
+              (unsigned long long)solver.counters().wall_clamps);
+  for (const Vec3& p : solver.positions())
+    for (double c : p)
+      EXPECT_TRUE(std::isfinite(c));
+  return st.density_error_max;
+}
+
+TEST(HardCases, ParticlesStartingExactlyOnTheWalls) {
+  EXPECT_LT(run_placed(true, "particles on the walls"), kMaxCompression);
+}
+
+TEST(HardCases, CoincidentParticlesSeparate) {
+  // Twenty coincident particles would start at ~20x rest density and never separate; the
+  // solver spreads them at start-up (separate_coincident) and they relax.
+  EXPECT_LT(run_placed(false, "coincident particles"), kMaxCompression);
+}
+
+TEST(HardCases, AParticleAloneInSpace) {
+  const Figures f = run(
+      "alone", scene(R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})", 0.02,
+                     R"([{"sphere": {"center": [0.2, 0.3, 0.2], "radius": 0.005}}])", kWater, 0.5));
+  EXPECT_EQ(f.particles, 1u);
+  expect_stable(f);
+  // It falls freely onto the floor and stays in the box.
+  EXPECT_GT(f.max_speed, 2.0);
+}
+
+} // namespace
+} // namespace tait::sim::hard

@@ -68,7 +68,9 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
   };
   // The run's fixed facts (effects, particle counts, mass, stiffness) as soon as they are known,
   // so a run.json written after a failure still has them.
+  bool started = false; // the scene was sampled: from here on a failure leaves a record
   settings.on_start = [&](const sim::RunResult& header) {
+    started = true;
     const std::vector<sim::FrameRecord> done = partial.frames;
     partial = header;
     partial.frames = done;
@@ -114,6 +116,9 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
       throw;
     }
   } catch (...) {
+    // A scene refused before it was sampled (bad input) leaves no record, so an earlier run's
+    // run.json is not overwritten.
+    if (!started) throw;
     // Keep a record of the frames that were written before the failure.
     if (partial.effects.empty()) partial.effects = scene.effects.names();
     if (partial.fluid_particles == 0) partial.fluid_particles = fluid;

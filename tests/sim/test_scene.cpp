@@ -69,17 +69,18 @@ TEST(Scene, StiffnessFromEachSource) {
   EXPECT_EQ(a.material.stiffness, 500000.0);
   EXPECT_NEAR(a.material.speed_of_sound, std::sqrt(7 * 500000.0 / 1000.0), 1e-9);
   // Becker & Teschner: c_s = v_max / sqrt(eta), k = rho0 c_s^2 / gamma
-  const Scene b = parse_scene(
-      scene_json(kEffects, kBox, R"({"min": [0,0,0], "max": [0.4,0.4,0.4]})",
-                 R"({"viscosity": 0.1, "density_error": 0.01, "max_speed": 3})"),
-      "b.json");
+  const Scene b =
+      parse_scene(scene_json(kEffects, kBox, R"({"min": [0,0,0], "max": [0.4,0.4,0.4]})",
+                             R"({"viscosity": 0.1, "density_error": 0.01, "max_speed": 3})"),
+                  "b.json");
   EXPECT_NEAR(b.material.speed_of_sound, 30.0, 1e-9);
   EXPECT_NEAR(b.material.stiffness, 1000.0 * 900.0 / 7.0, 1e-6);
-  // density_error without max_speed: free fall from the fluid top (0.2 m) to the floor
-  const Scene c = parse_scene(scene_json(kEffects, kBox, R"({"min": [0,0,0], "max": [0.4,0.4,0.4]})",
-                                         R"({"viscosity": 0.1, "density_error": 0.04})"),
-                              "c.json");
-  EXPECT_NEAR(c.material.speed_of_sound, std::sqrt(2 * 9.81 * 0.2) / 0.2, 1e-9);
+  // density_error without max_speed: the dam-break front speed 2 sqrt(g H) of a 0.2 m column
+  const Scene c =
+      parse_scene(scene_json(kEffects, kBox, R"({"min": [0,0,0], "max": [0.4,0.4,0.4]})",
+                             R"({"viscosity": 0.1, "density_error": 0.04})"),
+                  "c.json");
+  EXPECT_NEAR(c.material.speed_of_sound, 2 * std::sqrt(9.81 * 0.2) / 0.2, 1e-9);
   expect_error(scene_json(kEffects, kBox, R"({"min": [0,0,0], "max": [0.4,0.4,0.4]})",
                           R"({"viscosity": 0.1, "stiffness": 5, "speed_of_sound": 3})"),
                "material: give at most one of");
@@ -132,9 +133,10 @@ TEST(Scene, ImpossibleValues) {
 TEST(Scene, FluidOutsideTheContainer) {
   expect_error(scene_json(kEffects, R"([{"box": {"min": [0, 0, 0], "max": [0.5, 0.2, 0.2]}}])"),
                "fluid[0].box: fluid outside the container");
-  expect_error(scene_json(kEffects, kBox.substr(0, kBox.size() - 1) +
-                                        R"(, {"sphere": {"center": [0.3, 0.3, 0.3], "radius": 0.2}}])"),
-               "fluid[1].sphere: fluid outside the container");
+  expect_error(
+      scene_json(kEffects, kBox.substr(0, kBox.size() - 1) +
+                               R"(, {"sphere": {"center": [0.3, 0.3, 0.3], "radius": 0.2}}])"),
+      "fluid[1].sphere: fluid outside the container");
   expect_error(scene_json(kEffects, R"([{"box": {"min": [0.1, 0, 0], "max": [0.1, 0.2, 0.2]}}])"),
                "fluid[0].box.max: must exceed box.min");
   expect_error(scene_json(kEffects, "[]"), "fluid: must list at least one block");
@@ -147,9 +149,9 @@ TEST(Scene, MalformedJsonNamesLineAndColumn) {
 
 TEST(Scene, ReconstructionBlockIsValidated) {
   const std::string good = scene_json(kEffects, kBox);
-  const std::string with =
-      replace(good, R"("name": "test")",
-              R"("name": "test", "reconstruction": {"kernel": "iso", "voxel_size": 0.4, "format": "obj"})");
+  const std::string with = replace(
+      good, R"("name": "test")",
+      R"("name": "test", "reconstruction": {"kernel": "iso", "voxel_size": 0.4, "format": "obj"})");
   const Scene s = parse_scene(with, "scene.json");
   EXPECT_EQ(s.reconstruction.kernel, "iso");
   EXPECT_EQ(s.reconstruction.voxel_size, 0.4);
@@ -179,8 +181,8 @@ TEST(Scene, MissingFileIsAnInputError) {
 
 TEST(Scene, FluidWithoutLatticePointsIsAnInputErrorAtStart) {
   // A block thinner than the wall gap holds no lattice point: refused before any step runs.
-  const Scene s = parse_scene(
-      scene_json(kEffects, R"([{"box": {"min": [0, 0, 0], "max": [0.01, 0.2, 0.2]}}])"),
-      "scene.json");
+  const Scene s =
+      parse_scene(scene_json(kEffects, R"([{"box": {"min": [0, 0, 0], "max": [0.01, 0.2, 0.2]}}])"),
+                  "scene.json");
   EXPECT_THROW(tait::sim::Solver solver(s), tait::InputError);
 }

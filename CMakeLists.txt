@@ -12,7 +12,11 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
-option(TAIT_NATIVE "Compile for this CPU (-march=native): 4-6x faster pair loops, binary tied to the CPU" OFF)
+# -march=native: the solver's pair loops run about 1.8x faster on the development machine (AVX2/
+# AVX-512 and FMA against baseline SSE2; see README "Speed"). On by default because tait is built
+# from source on the machine that runs it (README, CI), as GROMACS picks its SIMD level for the
+# build host; turn it OFF for a binary that must run on other x86-64 CPUs.
+option(TAIT_NATIVE "Compile for the build machine's CPU (-march=native); OFF for a portable binary" ON)
 option(TAIT_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(TAIT_BUILD_BENCH "Build the Google Benchmark targets" ON)
 option(TAIT_FUZZ "Build the libFuzzer targets (needs clang; scripts/fuzz)" OFF)

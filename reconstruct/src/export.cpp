@@ -342,11 +342,13 @@ void export_mesh(const std::string& path, const TriangleMesh& mesh, MeshFormat f
   const bool with_normals = mesh.normals.size() == mesh.positions.size() &&
                             !mesh.positions.empty() && format != MeshFormat::stl;
   std::unique_ptr<aiScene> scene = make_scene(mesh, with_normals);
-  write_atomically(path, [&](const std::string& temporary) {
-    Assimp::Exporter exporter;
-    if (exporter.Export(scene.get(), assimp_id(format), temporary) != aiReturn_SUCCESS)
-      throw RunError(path + ": cannot write mesh: " + exporter.GetErrorString());
-  });
+  // Exported to memory and written by our own checked writer: assimp's file writer does not
+  // check its stream, so on a full disk it published truncated OBJ/STL files with exit 0.
+  Assimp::Exporter exporter;
+  const aiExportDataBlob* blob = exporter.ExportToBlob(scene.get(), assimp_id(format));
+  if (!blob || !blob->data)
+    throw RunError(path + ": cannot write mesh: " + exporter.GetErrorString());
+  write_file_atomically(path, std::string(static_cast<const char*>(blob->data), blob->size));
 }
 
 bool host_little_endian() {

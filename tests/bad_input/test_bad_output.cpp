@@ -236,10 +236,10 @@ TEST_F(BadOutput, FileSizeLimit) {
   }
 }
 
-// KNOWN FAILURE in reconstruct/ (reported; not this suite author's files): the OBJ and STL
-// exporters do not check the stream after writing, so a short write (full disk, file-size
-// limit) publishes a truncated mesh and tait exits 0.
-TEST_F(BadOutput, DISABLED_FileSizeLimitObjStl) {
+// OBJ and STL go through assimp, whose file writer does not check its stream: a short write
+// (full disk, file-size limit) used to publish a truncated mesh with exit 0. They are now
+// exported to memory and written by tait's checked atomic writer.
+TEST_F(BadOutput, FileSizeLimitObjStl) {
   for (const char* format : {"obj", "stl"}) {
     const fs::path meshes = dir_.path() / (std::string("meshes_") + format);
     const auto r = run_tait_with_file_limit(

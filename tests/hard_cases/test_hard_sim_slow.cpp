@@ -7,7 +7,7 @@ namespace tait::sim::hard {
 namespace {
 
 TEST(HardCasesSlow, DeepColumnStandsForTenSeconds) {
-  // A 2 m column (spacing 5 cm, 1,440 particles) standing in a closed tank for 10 s.
+  // A 2 m column (spacing 5 cm, 624 particles) standing in a closed tank for 10 s.
   const Figures f =
       run("deep_column", scene(R"({"min": [0, 0, 0], "max": [0.3, 2.2, 0.3]})", 0.05,
                                R"([{"box": {"min": [0, 0, 0], "max": [0.3, 2.0, 0.3]}}])",

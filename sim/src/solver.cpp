@@ -153,12 +153,16 @@ InitialState sample_scene(const Scene& scene) {
       n[a] = std::max(1, static_cast<int>(std::lround(state.extent[a] / s)));
       step[a] = state.extent[a] / n[a];
     }
+    // Rows of the box's interior hold only their two end points, so only those are visited
+    // (a scan of the whole volume lattice grows with the container's volume); the order is the
+    // same as a full scan's.
     for (int k = 0; k <= n[2]; ++k)
-      for (int j = 0; j <= n[1]; ++j)
-        for (int i = 0; i <= n[0]; ++i) {
-          const bool surface = i == 0 || j == 0 || k == 0 || i == n[0] || j == n[1] || k == n[2];
-          if (surface) state.boundary.push_back({i * step[0], j * step[1], k * step[2]});
-        }
+      for (int j = 0; j <= n[1]; ++j) {
+        const bool face_row = j == 0 || k == 0 || j == n[1] || k == n[2];
+        const int stride = face_row ? 1 : std::max(1, n[0]);
+        for (int i = 0; i <= n[0]; i += stride)
+          state.boundary.push_back({i * step[0], j * step[1], k * step[2]});
+      }
   }
   return state;
 }

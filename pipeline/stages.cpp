@@ -77,11 +77,10 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
   };
   const std::string checkpoint = (cache_dir / kCheckpointFile).string();
   settings.on_checkpoint = [&](const sim::FrameRecord& record, const std::vector<char>& state,
-                               const std::vector<sim::FrameRecord>& records) {
-    // The records carry the write time of the frames (partial), not the solver's own.
-    std::vector<sim::FrameRecord> written(partial.frames.begin(), partial.frames.end());
-    (void)records;
-    sim::write_checkpoint_file(checkpoint, record, state, written);
+                               const std::vector<sim::FrameRecord>& /*solver_records*/) {
+    // The checkpoint keeps the records with the frames' write time included (partial, as
+    // run.json has them), not the solver's own.
+    sim::write_checkpoint_file(checkpoint, record, state, partial.frames);
     if (++checkpoints_published == kill_after_checkpoints) ::kill(::getpid(), SIGKILL);
   };
   int resumed_from = -1;

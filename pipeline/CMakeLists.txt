@@ -9,7 +9,11 @@ add_library(tait_pipeline STATIC
   cmd_info.cpp
   cmd_export_particles.cpp
   cmd_simulate.cpp
-  cmd_reconstruct.cpp)
+  cmd_reconstruct.cpp
+  cmd_study.cpp
+  study/study_common.cpp
+  study/study_sim.cpp
+  study/study_reconstruct.cpp)
 target_include_directories(tait_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tait_pipeline
   PUBLIC tait_cache tait_sim tait_reconstruct CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb

@@ -83,6 +83,7 @@ private:
 
 // Registration functions, one per command file.
 Command add_info_command(CLI::App& root);
+Command add_study_command(CLI::App& root);
 Command add_export_particles_command(CLI::App& root);
 Command add_simulate_command(CLI::App& root);
 Command add_reconstruct_command(CLI::App& root);

@@ -39,9 +39,11 @@ int run_simulate(const SimulateOptions& options) {
 
   std::ostringstream extra;
   std::uint64_t steps = 0;
-  for (const sim::FrameRecord& r : result.frames)
+  double particle_steps = 0; // with the count at each frame's end (open faces remove some)
+  for (const sim::FrameRecord& r : result.frames) {
     steps += r.steps;
-  const double particle_steps = double(steps) * double(result.fluid_particles);
+    particle_steps += double(r.steps) * double(r.stats.particles);
+  }
   const std::string cache_dir = (std::filesystem::path(options.out) / "cache").string();
   extra << result.fluid_particles << " fluid + " << result.boundary_particles
         << " boundary particles, " << steps << " steps, "

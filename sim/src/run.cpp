@@ -58,6 +58,7 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
     record.time = solver.time();
     record.stats = solver.stats();
     record.wall_clamps = solver.counters().wall_clamps;
+    record.removed = solver.counters().removed;
     record.wall_seconds = seconds_since(frame_start);
     solver.fill_frame(frame, f);
     if (settings.on_frame) settings.on_frame(frame, record);
@@ -87,6 +88,8 @@ nlohmann::json frame_record_json(const FrameRecord& r) {
   f["potential_energy"] = r.stats.potential_energy;
   f["momentum"] = r.stats.momentum;
   f["escaped"] = r.stats.escaped;
+  f["particles"] = r.stats.particles;
+  f["removed"] = r.removed;
   f["wall_clamps"] = r.wall_clamps;
   f["wall_seconds"] = r.wall_seconds;
   return f;
@@ -110,6 +113,8 @@ FrameRecord frame_record_from_json(const nlohmann::json& f) {
   r.stats.potential_energy = f.at("potential_energy").get<double>();
   r.stats.momentum = f.at("momentum").get<std::array<double, 3>>();
   r.stats.escaped = f.at("escaped").get<std::size_t>();
+  r.stats.particles = f.at("particles").get<std::size_t>();
+  r.removed = f.at("removed").get<std::uint64_t>();
   r.wall_clamps = f.at("wall_clamps").get<std::uint64_t>();
   r.wall_seconds = f.at("wall_seconds").get<double>();
   return r;
@@ -117,7 +122,7 @@ FrameRecord frame_record_from_json(const nlohmann::json& f) {
 
 namespace {
 // First line of a checkpoint file; the state bytes follow the newline.
-constexpr const char* kCheckpointFormat = "tait-checkpoint-1";
+constexpr const char* kCheckpointFormat = "tait-checkpoint-2";
 } // namespace
 
 void write_checkpoint_file(const std::string& path, const FrameRecord& record,
@@ -174,6 +179,14 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
   doc["effects"] = result.effects;
   doc["fluid_particles"] = result.fluid_particles;
   doc["boundary_particles"] = result.boundary_particles;
+  // Openings: which faces are open, how many particles left through them, how many are left.
+  json open = json::array();
+  for (int f = 0; f < kFaceCount; ++f)
+    if (scene.open_faces[f]) open.push_back(face_name(f));
+  doc["open_faces"] = open;
+  doc["particles_removed"] = result.counters.removed;
+  doc["fluid_particles_at_end"] =
+      result.frames.empty() ? result.fluid_particles : result.frames.back().stats.particles;
   doc["threads"] = threads;
   doc["wall_seconds"] = result.wall_seconds;
   doc["particle_mass"] = result.particle_mass;
@@ -191,6 +204,7 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
   counters["steps"] = result.counters.steps;
   counters["density_pairs"] = result.counters.density_pairs;
   counters["wall_clamps"] = result.counters.wall_clamps;
+  counters["particles_removed"] = result.counters.removed;
   json evaluations = json::object();
   for (Effect e : all_effects())
     evaluations[effect_name(e)] = result.counters.evaluations[effect_index(e)];

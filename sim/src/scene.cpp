@@ -279,6 +279,12 @@ bool FluidBlock::contains(const Vec3& p) const {
   return d2 <= radius * radius;
 }
 
+const char* face_name(int face) {
+  static const char* const names[kFaceCount] = {"x_min", "x_max", "y_min",
+                                                "y_max", "z_min", "z_max"};
+  return face >= 0 && face < kFaceCount ? names[face] : "?";
+}
+
 int TimeSettings::frame_count() const {
   return static_cast<int>(std::llround(duration * fps)) + 1;
 }
@@ -343,9 +349,29 @@ Scene parse_scene(const std::string& text, const std::string& file) {
           "must be positive (m), got " + format_number(s.particle_spacing));
 
   {
-    const ObjectReader c = top.object("container", {"min", "max"});
+    const ObjectReader c = top.object("container", {"min", "max", "open"});
     s.container_min = c.vec3("min", {}, true);
     s.container_max = c.vec3("max", {}, true);
+    if (c.has("open")) {
+      const json& open = c.at("open");
+      require(open.is_array(), file, "container.open",
+              "expected an array of face names, got " + type_name(open));
+      std::vector<std::string> known;
+      for (int f = 0; f < kFaceCount; ++f)
+        known.emplace_back(face_name(f));
+      for (std::size_t i = 0; i < open.size(); ++i) {
+        const std::string path = "container.open[" + std::to_string(i) + "]";
+        require(open[i].is_string(), file, path, "expected a face name, got " + type_name(open[i]));
+        const std::string name = open[i].get<std::string>();
+        const auto found = std::find(known.begin(), known.end(), name);
+        require(found != known.end(), file, path,
+                "unknown face \"" + name + "\"" + did_you_mean(name, known) +
+                    "; faces: " + join(known));
+        const std::size_t f = static_cast<std::size_t>(found - known.begin());
+        require(!s.open_faces[f], file, path, "\"" + name + "\" is listed twice");
+        s.open_faces[f] = true;
+      }
+    }
     for (int a = 0; a < 3; ++a)
       require(s.container_max[a] - s.container_min[a] >= 2 * s.particle_spacing, file,
               "container.max",

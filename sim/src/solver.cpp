@@ -156,12 +156,22 @@ InitialState sample_scene(const Scene& scene) {
     // Rows of the box's interior hold only their two end points, so only those are visited
     // (a scan of the whole volume lattice grows with the container's volume); the order is the
     // same as a full scan's.
+    // Open faces (container.open) get no wall: a point is kept when it lies on a closed face
+    // (points on an edge shared with a closed face stay, so the closed walls stay whole).
+    const bool any_open = scene.any_face_open();
+    auto on_closed_face = [&](const std::array<int, 3>& index) {
+      for (int a = 0; a < 3; ++a)
+        for (int side = 0; side < 2; ++side)
+          if (index[a] == (side ? n[a] : 0) && !scene.face_open(a, side)) return true;
+      return false;
+    };
     for (int k = 0; k <= n[2]; ++k)
       for (int j = 0; j <= n[1]; ++j) {
         const bool face_row = j == 0 || k == 0 || j == n[1] || k == n[2];
         const int stride = face_row ? 1 : std::max(1, n[0]);
         for (int i = 0; i <= n[0]; i += stride)
-          state.boundary.push_back({i * step[0], j * step[1], k * step[2]});
+          if (!any_open || on_closed_face({i, j, k}))
+            state.boundary.push_back({i * step[0], j * step[1], k * step[2]});
       }
   }
   return state;
@@ -224,6 +234,9 @@ void Solver::fill_frame(cache::ParticleFrame& frame, int index) const {
 }
 std::vector<Vec3> Solver::positions() const {
   return impl_->positions();
+}
+std::vector<std::int32_t> Solver::ids() const {
+  return impl_->ids();
 }
 std::vector<Vec3> Solver::velocities() const {
   return impl_->velocities();

@@ -78,6 +78,7 @@ public:
   virtual std::string kernel_name() const = 0;
   virtual void fill_frame(cache::ParticleFrame& frame, int index) const = 0;
   virtual std::vector<Vec3> positions() const = 0;
+  virtual std::vector<std::int32_t> ids() const = 0;
   virtual std::vector<Vec3> velocities() const = 0;
   virtual std::vector<Vec3> accelerations() const = 0;
   virtual std::vector<double> densities() const = 0;
@@ -142,6 +143,9 @@ public:
                  (scene_.effects.has(Effect::artificial_viscosity) ? kArtificialBit : 0u) |
                  (scene_.effects.has(Effect::walls) ? kWallsBit : 0u);
     gravity_on_ = scene_.effects.has(Effect::gravity);
+    for (int f = 0; f < kFaceCount; ++f)
+      if (scene_.open_faces[f]) open_mask_ |= 1u << f;
+    any_open_ = open_mask_ != 0;
     for (int a = 0; a < 3; ++a)
       g_[a] = gravity_on_ ? Real(scene_.gravity[a]) : Real(0);
 
@@ -288,15 +292,17 @@ public:
     s.potential_energy = mass_ * total.pe;
     s.momentum = {mass_ * total.px, mass_ * total.py, mass_ * total.pz};
     s.escaped = total.escaped;
+    s.particles = n_;
     return s;
   }
 
   void fill_frame(cache::ParticleFrame& frame, int index) const override {
     frame.resize(n_);
+    const std::vector<std::uint32_t> slot = id_order_slots();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, kGrain * 4),
                       [&](const tbb::blocked_range<std::size_t>& r) {
                         for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                          const std::size_t k = static_cast<std::size_t>(id_[i]);
+                          const std::size_t k = slot[i];
                           frame.position[k] = {origin_[0] + double(x_[i]),
                                                origin_[1] + double(y_[i]),
                                                origin_[2] + double(z_[i])};
@@ -334,16 +340,25 @@ public:
       return Vec3{double(ax_[i]), double(ay_[i]), double(az_[i])};
     });
   }
+  std::vector<std::int32_t> ids() const override {
+    std::vector<std::int32_t> out(n_);
+    const std::vector<std::uint32_t> slot = id_order_slots();
+    for (std::size_t i = 0; i < n_; ++i)
+      out[slot[i]] = id_[i];
+    return out;
+  }
   std::vector<double> densities() const override {
     std::vector<double> out(n_);
+    const std::vector<std::uint32_t> slot = id_order_slots();
     for (std::size_t i = 0; i < n_; ++i)
-      out[id_[i]] = rho_[i];
+      out[slot[i]] = rho_[i];
     return out;
   }
   std::vector<double> pressures() const override {
     std::vector<double> out(n_);
+    const std::vector<std::uint32_t> slot = id_order_slots();
     for (std::size_t i = 0; i < n_; ++i)
-      out[id_[i]] = pressure_of(i);
+      out[slot[i]] = pressure_of(i);
     return out;
   }
   std::vector<Vec3> boundary_positions() const override {
@@ -375,10 +390,11 @@ public:
   // evaluates them from positions alone before using them, and stats()/fill_frame() of the
   // restored state recompute them below.
   struct CheckpointHeader {
-    char magic[8] = {'T', 'A', 'I', 'T', 'C', 'K', 'P', '1'};
+    char magic[8] = {'T', 'A', 'I', 'T', 'C', 'K', 'P', '2'};
     std::uint32_t real_bytes = sizeof(Real);
     std::uint32_t reserved = 0;
-    std::uint64_t particles = 0;
+    std::uint64_t particles = 0; ///< present now (fewer than id_limit after removals)
+    std::uint64_t id_limit = 0;  ///< ids run below this
     std::uint64_t scene_hash_length = 0;
     double time = 0, v2max = 0, a2max = 0;
     std::uint64_t steps = 0;
@@ -388,6 +404,7 @@ public:
   std::vector<char> checkpoint() const override {
     CheckpointHeader h;
     h.particles = n_;
+    h.id_limit = id_limit_;
     h.scene_hash_length = scene_.hash.size();
     h.time = time_, h.v2max = v2max_, h.a2max = a2max_;
     h.steps = steps_;
@@ -417,23 +434,35 @@ public:
       throw InputError("checkpoint: not a tait checkpoint (magic)");
     if (h.real_bytes != sizeof(Real))
       throw InputError("checkpoint: written in another precision than solver.precision");
-    if (h.particles != n_)
-      throw InputError("checkpoint: holds " + std::to_string(h.particles) +
-                       " particles, the scene samples " + std::to_string(n_));
+    // The ids of a checkpoint run below the count the scene samples; fewer particles than that
+    // are present after some left through an open face.
+    if (h.id_limit != id_limit_ || h.particles > h.id_limit || h.particles > x_.size())
+      throw InputError("checkpoint: holds " + std::to_string(h.particles) + " of " +
+                       std::to_string(h.id_limit) + " particles, the scene samples " +
+                       std::to_string(id_limit_));
+    const std::size_t count = static_cast<std::size_t>(h.particles);
     const std::size_t need =
-        sizeof h + h.scene_hash_length + n_ * (9 * sizeof(Real) + sizeof(std::int32_t));
+        sizeof h + h.scene_hash_length + count * (9 * sizeof(Real) + sizeof(std::int32_t));
     if (bytes.size() != need) throw InputError("checkpoint: wrong size (damaged)");
     const std::string hash(bytes.data() + sizeof h, h.scene_hash_length);
     if (hash != scene_.hash) throw InputError("checkpoint: written for another scene (scene hash)");
     const char* p = bytes.data() + sizeof h + h.scene_hash_length;
+    // Ids first, checked before anything is changed: each below id_limit and present once.
+    const char* ids = p + 9 * count * sizeof(Real);
+    std::vector<char> seen(id_limit_, 0);
+    for (std::size_t i = 0; i < count; ++i) {
+      std::int32_t id;
+      std::memcpy(&id, ids + i * sizeof id, sizeof id);
+      if (id < 0 || static_cast<std::size_t>(id) >= id_limit_ || seen[id])
+        throw InputError("checkpoint: particle id out of range or repeated (damaged)");
+      seen[id] = 1;
+    }
+    n_ = count;
     for (Column<Real>* c : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_}) {
       std::memcpy(c->data(), p, n_ * sizeof(Real));
       p += n_ * sizeof(Real);
     }
     std::memcpy(id_.data(), p, n_ * sizeof(std::int32_t));
-    for (std::size_t i = 0; i < n_; ++i)
-      if (id_[i] < 0 || static_cast<std::size_t>(id_[i]) >= n_)
-        throw InputError("checkpoint: particle id out of range (damaged)");
     time_ = h.time, v2max_ = h.v2max, a2max_ = h.a2max;
     steps_ = h.steps;
     counters_ = h.counters;
@@ -534,6 +563,7 @@ private:
       vz_[i] = Real(v[2]);
       id_[i] = static_cast<std::int32_t>(i);
     }
+    id_limit_ = n_;
     grid_ = NeighbourGrid<Real>(grid_lower(), grid_upper(), Real(H_),
                                 std::max(kMinCells, kCellsPerParticle * n_));
     sort_particles();
@@ -601,6 +631,7 @@ private:
     const bool walls = (pair_mask_ & kWallsBit) != 0;
     const Real ex = Real(extent_[0]), ey = Real(extent_[1]), ez = Real(extent_[2]);
     const Real inset = Real(kClampInset * scene_.particle_spacing);
+    const bool open = any_open_;
     std::atomic<std::uint64_t> clamps{0};
     // Kick and drift.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, kGrain * 4),
@@ -623,7 +654,9 @@ private:
                           Y[i] += dt * VY[i];
                           Z[i] += dt * VZ[i];
                         }
-                        if (walls) {
+                        if (open) {
+                          local += walls_and_openings(r.begin(), r.end(), walls, inset);
+                        } else if (walls) {
                           for (std::size_t i = r.begin(); i != r.end(); ++i)
                             local += clamp_axis(X[i], VX[i], ex, inset) +
                                      clamp_axis(Y[i], VY[i], ey, inset) +
@@ -632,6 +665,7 @@ private:
                         if (local) clamps += local;
                       });
     counters_.wall_clamps += clamps.load();
+    if (open) remove_departed();
     sort_particles();
     evaluate_forces();
     // Final kick.
@@ -672,9 +706,98 @@ private:
     return 0;
   }
 
+  // Bit 2 axis + side set for every container face whose plane the particle is beyond.
+  unsigned faces_beyond(std::size_t i) const {
+    const Real p[3] = {x_[i], y_[i], z_[i]};
+    unsigned bits = 0;
+    for (int a = 0; a < 3; ++a) {
+      if (p[a] < Real(0)) bits |= 1u << (2 * a);
+      if (p[a] > Real(extent_[a])) bits |= 1u << (2 * a + 1);
+    }
+    return bits;
+  }
+
+  // Escaped: outside the container box, and not on its way out through an open face.
   bool outside(std::size_t i) const {
-    return x_[i] < Real(0) || y_[i] < Real(0) || z_[i] < Real(0) || x_[i] > Real(extent_[0]) ||
-           y_[i] > Real(extent_[1]) || z_[i] > Real(extent_[2]);
+    const unsigned beyond = faces_beyond(i);
+    return beyond != 0 && (beyond & open_mask_) == 0;
+  }
+
+  // The drift's wall handling when some faces are open (container.open). A particle beyond the
+  // plane of an open face is leaving: no wall clamps it (the walls end at the opening), and
+  // once it is more than a support radius outside the box on any axis, it no longer touches
+  // any particle inside and is marked for removal (iscratch_ = 1; remove_departed() drops it
+  // after the drift). Otherwise the closed faces clamp as clamp_axis does. Returns the clamps.
+  std::uint64_t walls_and_openings(std::size_t begin, std::size_t end, bool walls, Real inset) {
+    const unsigned open = open_mask_;
+    const Real H = Real(H_);
+    Real* P[3] = {x_.data(), y_.data(), z_.data()};
+    Real* V[3] = {vx_.data(), vy_.data(), vz_.data()};
+    std::uint64_t clamps = 0;
+    for (std::size_t i = begin; i != end; ++i) {
+      iscratch_[i] = 0;
+      const unsigned beyond = faces_beyond(i);
+      if (beyond & open) {
+        for (int a = 0; a < 3; ++a)
+          if (P[a][i] < -H || P[a][i] > Real(extent_[a]) + H) iscratch_[i] = 1;
+        continue;
+      }
+      if (!walls) continue;
+      for (int a = 0; a < 3; ++a) {
+        const Real extent = Real(extent_[a]);
+        if (P[a][i] < Real(0) && !(open & (1u << (2 * a)))) {
+          P[a][i] = inset;
+          if (V[a][i] < Real(0)) V[a][i] = Real(0);
+          ++clamps;
+        } else if (P[a][i] > extent && !(open & (1u << (2 * a + 1)))) {
+          P[a][i] = extent - inset;
+          if (V[a][i] > Real(0)) V[a][i] = Real(0);
+          ++clamps;
+        }
+      }
+    }
+    return clamps;
+  }
+
+  // Drops the particles walls_and_openings() marked, keeping the order of the rest (a serial
+  // stable compaction: deterministic, and only run on the steps where something left). The
+  // accelerations are not kept: the sort and force evaluation that follow recompute them.
+  void remove_departed() {
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      if (iscratch_[i]) continue;
+      if (kept != i) {
+        x_[kept] = x_[i], y_[kept] = y_[i], z_[kept] = z_[i];
+        vx_[kept] = vx_[i], vy_[kept] = vy_[i], vz_[kept] = vz_[i];
+        id_[kept] = id_[i];
+      }
+      ++kept;
+    }
+    counters_.removed += n_ - kept;
+    n_ = kept;
+  }
+
+  // For each stored particle, its index in id order (the cache's order): its id while no
+  // particle was removed, else the rank of its id among those present.
+  std::vector<std::uint32_t> id_order_slots() const {
+    std::vector<std::uint32_t> slot(n_);
+    if (n_ == id_limit_) {
+      for (std::size_t i = 0; i < n_; ++i)
+        slot[i] = static_cast<std::uint32_t>(id_[i]);
+      return slot;
+    }
+    std::vector<std::uint32_t> rank(id_limit_, 0);
+    for (std::size_t i = 0; i < n_; ++i)
+      rank[id_[i]] = 1;
+    std::uint32_t sum = 0;
+    for (std::uint32_t& r : rank) {
+      const std::uint32_t present = r;
+      r = sum;
+      sum += present;
+    }
+    for (std::size_t i = 0; i < n_; ++i)
+      slot[i] = rank[id_[i]];
+    return slot;
   }
 
   struct Extremes {
@@ -741,8 +864,9 @@ private:
 
   template <class F> std::vector<Vec3> by_id3(F&& f) const {
     std::vector<Vec3> out(n_);
+    const std::vector<std::uint32_t> slot = id_order_slots();
     for (std::size_t i = 0; i < n_; ++i)
-      out[id_[i]] = f(i);
+      out[slot[i]] = f(i);
     return out;
   }
 
@@ -1092,6 +1216,10 @@ private:
   Real g_[3] = {0, 0, 0};
 
   std::size_t n_ = 0, nb_ = 0;
+  // Ids run 0..id_limit_-1; after removals (open faces) only n_ of them are present.
+  std::size_t id_limit_ = 0;
+  unsigned open_mask_ = 0; // bit 2 axis + side per open face (container.open)
+  bool any_open_ = false;
   Column<Real> x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, rho_, pterm_, inv_rho_, scratch_;
   Column<std::int32_t> id_, iscratch_;
   Column<std::uint32_t> keys_, order_;

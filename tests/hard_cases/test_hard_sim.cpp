@@ -6,7 +6,10 @@
 // largest density error, smallest time step, particles lost).
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "hard_sim_support.h"
+#include "tait/cache/frame.h"
 
 namespace tait::sim::hard {
 namespace {
@@ -161,6 +164,74 @@ TEST(HardCases, AParticleAloneInSpace) {
   expect_stable(f);
   // It falls freely onto the floor and stays in the box.
   EXPECT_GT(f.max_speed, 2.0);
+}
+
+// Openings (container.open): fluid leaving the tank through an open face is counted, removed a
+// support radius beyond it, and reported in run.json; the rest stays in the closed walls, the
+// cache frames hold exactly the particles present (ids ascending, with gaps), and nothing
+// turns NaN however many leave.
+struct Outflow {
+  RunResult result;
+  std::size_t sampled = 0;
+  double largest_compression = 0;
+};
+
+Outflow run_outflow(const std::string& name, const std::string& json) {
+  const Scene scene = parse_scene(json, name + ".json");
+  Outflow out;
+  RunSettings settings;
+  settings.on_frame = [&](const cache::ParticleFrame& frame, const FrameRecord& record) {
+    // The frame holds the particles present, in ascending id order, all finite.
+    EXPECT_EQ(frame.size(), record.stats.particles) << "frame " << record.frame;
+    for (std::size_t k = 1; k < frame.size(); ++k)
+      ASSERT_LT(frame.id[k - 1], frame.id[k]) << "frame " << record.frame;
+    for (std::size_t k = 0; k < frame.size(); ++k)
+      for (double c : frame.position[k])
+        ASSERT_TRUE(std::isfinite(c)) << "frame " << record.frame << " particle " << frame.id[k];
+    if (out.sampled == 0) out.sampled = frame.size(); // frame 0: the sampled count
+    // Every particle is either present or counted as removed.
+    EXPECT_EQ(record.stats.particles + record.removed, out.sampled) << "frame " << record.frame;
+    EXPECT_EQ(record.stats.escaped, 0u) << "frame " << record.frame;
+    if (record.stats.particles > 0)
+      out.largest_compression = std::max(out.largest_compression, record.stats.density_error_max);
+  };
+  out.result = run_simulation(scene, settings);
+  const nlohmann::json report = run_report(scene, out.result, 1);
+  EXPECT_EQ(report.at("particles_removed").get<std::uint64_t>(), out.result.counters.removed);
+  EXPECT_EQ(report.at("fluid_particles_at_end").get<std::size_t>() +
+                report.at("particles_removed").get<std::size_t>(),
+            out.sampled);
+  std::printf("[ hard case ] %s: %zu particles sampled, %llu removed through the opening, "
+              "%zu left, largest density error %.1f%%, wall clamps %llu\n",
+              name.c_str(), out.sampled, (unsigned long long)out.result.counters.removed,
+              out.result.frames.back().stats.particles, 100 * out.largest_compression,
+              (unsigned long long)out.result.counters.wall_clamps);
+  return out;
+}
+
+TEST(HardCases, FluidLeavingThroughAnOpenSideIsCountedAndRemoved) {
+  // A dam break in a tank whose far end (x_max) is open: the surge runs out of it.
+  const Outflow o = run_outflow(
+      "open_side",
+      scene(R"({"min": [0, 0, 0], "max": [0.6, 0.4, 0.2], "open": ["x_max"]})", 0.02,
+            R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.3, 0.2]}}])", kWater, 1.0, 20));
+  const std::uint64_t removed = o.result.counters.removed;
+  EXPECT_GT(removed, o.sampled / 10); // a good part of the column left
+  EXPECT_LT(removed, o.sampled);      // and some stayed behind the open end
+  EXPECT_LE(o.largest_compression, kMaxCompression);
+  // The first frames keep every particle (the surge needs ~0.2 s to reach the open end).
+  EXPECT_EQ(o.result.frames[2].removed, 0u);
+}
+
+TEST(HardCases, FluidDrainingThroughAnOpenFloorLeavesAnEmptyTankWithoutNaN) {
+  // The floor is open: the whole block falls out, and the run goes on with no particle.
+  const Outflow o = run_outflow(
+      "open_floor",
+      scene(R"({"min": [0, 0, 0], "max": [0.3, 0.4, 0.3], "open": ["y_min"]})", 0.02,
+            R"([{"box": {"min": [0.05, 0.1, 0.05], "max": [0.25, 0.3, 0.25]}}])", kWater, 0.6, 20));
+  EXPECT_EQ(o.result.counters.removed, o.sampled);
+  EXPECT_EQ(o.result.frames.back().stats.particles, 0u);
+  EXPECT_EQ(o.result.counters.wall_clamps, 0u); // the side walls never had to clamp
 }
 
 } // namespace

@@ -162,6 +162,27 @@ TEST(Scene, ReconstructionBlockIsValidated) {
                "reconstruction.voxel_size: must be positive");
 }
 
+TEST(Scene, OpenFacesAreNamedAndValidated) {
+  const std::string container = R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4], "open": [FACES]})";
+  auto with = [&](const std::string& faces) {
+    return scene_json(kEffects, kBox, replace(container, "FACES", faces));
+  };
+  const Scene s = parse_scene(with(R"("x_max", "y_min")"), "scene.json");
+  EXPECT_TRUE(s.face_open(0, 1));
+  EXPECT_TRUE(s.face_open(1, 0));
+  EXPECT_FALSE(s.face_open(0, 0));
+  EXPECT_FALSE(s.face_open(1, 1));
+  EXPECT_TRUE(s.any_face_open());
+  EXPECT_FALSE(parse_scene(with(""), "scene.json").any_face_open());
+  expect_error(with(R"("x_mx")"),
+               "container.open[0]: unknown face \"x_mx\" (did you mean \"x_max\"?)");
+  expect_error(with(R"("z_min", "z_min")"), "container.open[1]: \"z_min\" is listed twice");
+  expect_error(with("3"), "container.open[0]: expected a face name, got a number");
+  expect_error(
+      scene_json(kEffects, kBox, R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4], "open": "top"})"),
+      "container.open: expected an array of face names, got a string");
+}
+
 TEST(Scene, ShippedScenesAreValid) {
   const std::filesystem::path dir = std::filesystem::path(TAIT_SOURCE_DIR) / "data" / "scenes";
   int count = 0;

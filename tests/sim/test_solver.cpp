@@ -26,19 +26,19 @@ namespace {
 // A free block of 10x10x10 particles with random velocities (mean (0.5, 0.2, -0.1) m/s, spread
 // 0.3 m/s) and jittered positions, no gravity and no walls: total momentum must not change.
 Solver free_block(const std::string& precision) {
-  const Scene scene = make_scene(
-      R"(["pressure", "viscosity", "artificial_viscosity"])",
-      R"([{"box": {"min": [0.3, 0.3, 0.3], "max": [0.5, 0.5, 0.5]}}])",
-      R"({"min": [0, 0, 0], "max": [0.8, 0.8, 0.8]})",
-      R"({"rest_density": 1000, "viscosity": 0.5, "speed_of_sound": 20,
+  const Scene scene = make_scene(R"(["pressure", "viscosity", "artificial_viscosity"])",
+                                 R"([{"box": {"min": [0.3, 0.3, 0.3], "max": [0.5, 0.5, 0.5]}}])",
+                                 R"({"min": [0, 0, 0], "max": [0.8, 0.8, 0.8]})",
+                                 R"({"rest_density": 1000, "viscosity": 0.5, "speed_of_sound": 20,
           "artificial_viscosity": 0.1, "negative_pressure": "keep"})",
-      R"(, "solver": {"precision": ")" + precision + R"("})");
+                                 R"(, "solver": {"precision": ")" + precision + R"("})");
   Solver solver(scene);
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> jitter(-0.2, 0.2), spread(-0.3, 0.3);
   std::vector<Vec3> x = solver.positions(), v(x.size());
   for (std::size_t i = 0; i < x.size(); ++i) {
-    for (int a = 0; a < 3; ++a) x[i][a] += jitter(rng) * scene.particle_spacing;
+    for (int a = 0; a < 3; ++a)
+      x[i][a] += jitter(rng) * scene.particle_spacing;
     v[i] = {0.5 + spread(rng), 0.2 + spread(rng), -0.1 + spread(rng)};
   }
   solver.set_particles(x, v);
@@ -49,7 +49,8 @@ Solver free_block(const std::string& precision) {
 double net_force_ratio(const Solver& solver) {
   double net[3] = {0, 0, 0}, magnitude = 0;
   for (const Vec3& a : solver.accelerations()) {
-    for (int d = 0; d < 3; ++d) net[d] += a[d];
+    for (int d = 0; d < 3; ++d)
+      net[d] += a[d];
     magnitude += std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
   }
   return std::sqrt(net[0] * net[0] + net[1] * net[1] + net[2] * net[2]) / magnitude;
@@ -58,7 +59,8 @@ double net_force_ratio(const Solver& solver) {
 Vec3 momentum(const Solver& solver) {
   Vec3 p{0, 0, 0};
   for (const Vec3& v : solver.velocities())
-    for (int d = 0; d < 3; ++d) p[d] += solver.particle_mass() * v[d];
+    for (int d = 0; d < 3; ++d)
+      p[d] += solver.particle_mass() * v[d];
   return p;
 }
 
@@ -76,11 +78,12 @@ void expect_momentum_conserved(const std::string& precision, double force_tolera
   EXPECT_LT(net_force_ratio(solver), force_tolerance);
   const Vec3 p0 = momentum(solver);
   const double scale = momentum_scale(solver);
-  for (int step = 0; step < 1000; ++step) solver.step(1.0);
+  for (int step = 0; step < 1000; ++step)
+    solver.step(1.0);
   const Vec3 p1 = momentum(solver);
-  const double drift = std::sqrt((p1[0] - p0[0]) * (p1[0] - p0[0]) +
-                                 (p1[1] - p0[1]) * (p1[1] - p0[1]) +
-                                 (p1[2] - p0[2]) * (p1[2] - p0[2]));
+  const double drift =
+      std::sqrt((p1[0] - p0[0]) * (p1[0] - p0[0]) + (p1[1] - p0[1]) * (p1[1] - p0[1]) +
+                (p1[2] - p0[2]) * (p1[2] - p0[2]));
   std::printf("[ %s ] net force / sum |f| = %.3g, momentum drift over 1000 steps = %.3g of "
               "sum m|v| (t = %.3f s)\n",
               precision.c_str(), net_force_ratio(solver), drift / scale, solver.time());
@@ -141,14 +144,16 @@ TEST(Solver, NewtonsThirdLawAndMomentumFloat) {
 TEST(Solver, TwoParticleForcesAreExactlyOpposite) {
   for (const char* precision : {"float", "double"}) {
     const Scene scene = make_scene(
-        R"(["pressure", "viscosity"])", R"([{"box": {"min": [0.3, 0.3, 0.3], "max": [0.34, 0.34, 0.34]}}])",
+        R"(["pressure", "viscosity"])",
+        R"([{"box": {"min": [0.3, 0.3, 0.3], "max": [0.34, 0.34, 0.34]}}])",
         R"({"min": [0, 0, 0], "max": [0.8, 0.8, 0.8]})",
         R"({"rest_density": 1000, "viscosity": 0.5, "speed_of_sound": 20, "negative_pressure": "keep"})",
         std::string(R"(, "solver": {"precision": ")") + precision + R"("})");
     Solver solver(scene);
     solver.set_particles({{0.3, 0.3, 0.3}, {0.312, 0.305, 0.301}}, {{0.1, 0, 0}, {-0.2, 0.3, 0}});
     const std::vector<Vec3> a = solver.accelerations();
-    for (int d = 0; d < 3; ++d) EXPECT_EQ(a[0][d], -a[1][d]) << precision << " axis " << d;
+    for (int d = 0; d < 3; ++d)
+      EXPECT_EQ(a[0][d], -a[1][d]) << precision << " axis " << d;
     EXPECT_NE(a[0][0], 0.0);
   }
 }
@@ -192,7 +197,8 @@ TEST(Solver, AbsentEffectIsNeverComputed) {
   const std::string fluid = R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.2, 0.2]}}])";
   Solver without(make_scene(R"(["gravity", "pressure", "walls"])", fluid));
   Solver with(make_scene(R"(["gravity", "pressure", "viscosity", "walls"])", fluid));
-  for (int i = 0; i < 20; ++i) without.step(1.0), with.step(1.0);
+  for (int i = 0; i < 20; ++i)
+    without.step(1.0), with.step(1.0);
   const auto& c0 = without.counters();
   const auto& c1 = with.counters();
   EXPECT_EQ(c0.evaluations[effect_index(Effect::viscosity)], 0u);
@@ -205,7 +211,8 @@ TEST(Solver, AbsentEffectIsNeverComputed) {
 
   // Gravity alone: no pairwise term at all, and no walls pass.
   Solver falling(make_scene(R"(["gravity"])", fluid));
-  for (int i = 0; i < 5; ++i) falling.step(1e-3);
+  for (int i = 0; i < 5; ++i)
+    falling.step(1e-3);
   const auto& c2 = falling.counters();
   EXPECT_EQ(c2.evaluations[effect_index(Effect::pressure)], 0u);
   EXPECT_EQ(c2.evaluations[effect_index(Effect::viscosity)], 0u);
@@ -251,9 +258,9 @@ TEST(Solver, FramesLandExactlyOnFrameTimes) {
   for (const char* key : {"scene", "effects", "fluid_particles", "boundary_particles", "threads",
                           "wall_seconds", "frames"})
     EXPECT_TRUE(doc.contains(key)) << key;
-  for (const char* key : {"frame", "time", "steps", "dt_min", "dt_max", "density_error_mean",
-                          "density_error_max", "max_speed", "kinetic_energy", "potential_energy",
-                          "escaped", "wall_seconds"})
+  for (const char* key :
+       {"frame", "time", "steps", "dt_min", "dt_max", "density_error_mean", "density_error_max",
+        "max_speed", "kinetic_energy", "potential_energy", "escaped", "wall_seconds"})
     EXPECT_TRUE(doc["frames"][1].contains(key)) << key;
   EXPECT_EQ(doc["effects"], nlohmann::json({"gravity", "pressure", "viscosity", "walls"}));
 }
@@ -266,7 +273,8 @@ TEST(Solver, SameMotionTenKilometresFromTheOrigin) {
   for (int a = 0; a < 3; ++a) {
     const double shift = a == 0 ? 10000.0 : (a == 2 ? -10000.0 : 0.0);
     far.container_min[a] += shift, far.container_max[a] += shift;
-    for (FluidBlock& b : far.fluid) b.min[a] += shift, b.max[a] += shift, b.center[a] += shift;
+    for (FluidBlock& b : far.fluid)
+      b.min[a] += shift, b.max[a] += shift, b.center[a] += shift;
   }
   Solver a(near), b(far);
   a.advance_to(0.05);
@@ -276,8 +284,8 @@ TEST(Solver, SameMotionTenKilometresFromTheOrigin) {
   double worst = 0;
   for (std::size_t i = 0; i < pa.size(); ++i)
     for (int d = 0; d < 3; ++d)
-      worst = std::max(worst, std::abs((pa[i][d] - near.container_min[d]) -
-                                       (pb[i][d] - far.container_min[d])));
+      worst = std::max(
+          worst, std::abs((pa[i][d] - near.container_min[d]) - (pb[i][d] - far.container_min[d])));
   // The only difference is the double subtraction of the origin in this comparison.
   EXPECT_LT(worst, 1e-11);
 }
@@ -294,7 +302,8 @@ TEST(Solver, FloatAgainstDoublePositions) {
   double worst = 0, mean = 0;
   for (std::size_t i = 0; i < pa.size(); ++i) {
     double e2 = 0;
-    for (int k = 0; k < 3; ++k) e2 += (pa[i][k] - pb[i][k]) * (pa[i][k] - pb[i][k]);
+    for (int k = 0; k < 3; ++k)
+      e2 += (pa[i][k] - pb[i][k]) * (pa[i][k] - pb[i][k]);
     worst = std::max(worst, std::sqrt(e2));
     mean += std::sqrt(e2);
   }
@@ -344,4 +353,85 @@ TEST(Solver, InitialLatticeStartsAtRestDensity) {
   EXPECT_LT(interior, 1e-5);
   EXPECT_LT(face, 5e-3);
   EXPECT_LT(any, 1e-2);
+}
+
+namespace {
+// Openings: a block falling through an open floor. Part of it has left at 0.19 s (its bottom
+// passes a support radius below the floor at 0.135 s, its top at 0.243 s).
+Scene open_floor_scene() {
+  return make_scene(R"(["gravity", "pressure", "viscosity", "walls"])",
+                    R"([{"box": {"min": [0.1, 0.05, 0.1], "max": [0.3, 0.25, 0.3]}}])",
+                    R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4], "open": ["y_min"]})");
+}
+} // namespace
+
+TEST(Solver, OpenFaceHasNoWallAndTheClosedWallsStayWhole) {
+  const Scene open = open_floor_scene();
+  Scene closed = open;
+  closed.open_faces = {};
+  const Solver a(open), b(closed);
+  // Closed: every face has its lattice. Open: the floor's interior points are gone, its edges
+  // (shared with the side walls) stay.
+  std::size_t floor_interior = 0, floor_edges = 0;
+  const double eps = 1e-9;
+  double xmax = 0, zmax = 0;
+  for (const Vec3& p : b.boundary_positions())
+    xmax = std::max(xmax, p[0]), zmax = std::max(zmax, p[2]);
+  for (const Vec3& p : b.boundary_positions()) {
+    if (std::abs(p[1]) > eps) continue;
+    const bool edge = std::abs(p[0]) < eps || std::abs(p[2]) < eps || std::abs(p[0] - xmax) < eps ||
+                      std::abs(p[2] - zmax) < eps;
+    (edge ? floor_edges : floor_interior) += 1;
+  }
+  ASSERT_GT(floor_interior, 0u);
+  EXPECT_EQ(a.boundary_count(), b.boundary_count() - floor_interior);
+  std::size_t open_floor_points = 0, open_floor_edges = 0;
+  for (const Vec3& p : a.boundary_positions()) {
+    if (std::abs(p[1]) > eps) continue;
+    const bool edge = std::abs(p[0]) < eps || std::abs(p[2]) < eps || std::abs(p[0] - xmax) < eps ||
+                      std::abs(p[2] - zmax) < eps;
+    ++open_floor_points;
+    open_floor_edges += edge;
+  }
+  EXPECT_EQ(open_floor_points, open_floor_edges);
+  EXPECT_EQ(open_floor_edges, floor_edges);
+}
+
+TEST(Solver, CheckpointAfterParticlesLeftContinuesBitIdentically) {
+  const Scene scene = open_floor_scene();
+  Solver a(scene);
+  const std::size_t sampled = a.fluid_count();
+  a.advance_to(0.19);
+  ASSERT_GT(a.counters().removed, 0u);
+  ASSERT_LT(a.counters().removed, sampled);
+  EXPECT_EQ(a.fluid_count() + a.counters().removed, sampled);
+  const std::vector<char> state = a.checkpoint();
+  // The ids present are ascending, unique and below the sampled count.
+  const std::vector<std::int32_t> ids = a.ids();
+  ASSERT_EQ(ids.size(), a.fluid_count());
+  for (std::size_t k = 1; k < ids.size(); ++k)
+    EXPECT_LT(ids[k - 1], ids[k]);
+  EXPECT_LT(std::size_t(ids.back()), sampled);
+  a.advance_to(0.23);
+
+  Solver b(scene);
+  b.restore(state);
+  EXPECT_EQ(b.fluid_count(), ids.size());
+  EXPECT_EQ(b.ids(), ids);
+  b.advance_to(0.23);
+  EXPECT_EQ(b.fluid_count(), a.fluid_count());
+  EXPECT_EQ(b.counters().removed, a.counters().removed);
+  EXPECT_EQ(b.ids(), a.ids());
+  const std::vector<Vec3> xa = a.positions(), xb = b.positions();
+  ASSERT_EQ(xa.size(), xb.size());
+  EXPECT_EQ(std::memcmp(xa.data(), xb.data(), xa.size() * sizeof(Vec3)), 0);
+
+  // A damaged checkpoint (an id repeated) is refused.
+  std::vector<char> damaged = state;
+  const std::size_t id_bytes = ids.size() * sizeof(std::int32_t);
+  std::memcpy(damaged.data() + damaged.size() - id_bytes + sizeof(std::int32_t),
+              damaged.data() + damaged.size() - id_bytes, sizeof(std::int32_t));
+  Solver c(scene);
+  EXPECT_THROW(c.restore(damaged), tait::InputError);
+  EXPECT_EQ(c.fluid_count(), sampled); // unchanged
 }

@@ -24,6 +24,7 @@ struct FrameRecord {
   double dt_min = 0, dt_max = 0; ///< s, over those steps (0 for frame 0)
   StateStats stats;
   std::uint64_t wall_clamps = 0;   ///< cumulative
+  std::uint64_t removed = 0;       ///< cumulative: left through an open face and removed
   std::uint64_t dt_floor_hits = 0; ///< in this frame
   std::string dt_limit;            ///< what limited most of this frame's steps
   double wall_seconds = 0;         ///< s spent simulating this frame (not writing it)
@@ -63,7 +64,7 @@ struct RunSettings {
 /// The outcome of a run.
 struct RunResult {
   std::vector<std::string> effects; ///< names of the effects that ran
-  std::size_t fluid_particles = 0;
+  std::size_t fluid_particles = 0;  ///< sampled at the start
   std::size_t boundary_particles = 0;
   double particle_mass = 0;  ///< kg
   double stiffness = 0;      ///< Tait k, Pa

@@ -54,10 +54,10 @@ enum class Precision { single_precision, double_precision };
 /// A block of fluid: an axis-aligned box or a sphere, with an initial velocity.
 struct FluidBlock {
   enum class Shape { box, sphere } shape = Shape::box;
-  Vec3 min{}, max{};  ///< box corners, m
-  Vec3 center{};      ///< sphere centre, m
-  double radius = 0;  ///< sphere radius, m
-  Vec3 velocity{};    ///< initial velocity, m/s
+  Vec3 min{}, max{}; ///< box corners, m
+  Vec3 center{};     ///< sphere centre, m
+  double radius = 0; ///< sphere radius, m
+  Vec3 velocity{};   ///< initial velocity, m/s
   /// True when the point lies in the block (box: half-open [min, max); sphere: closed ball).
   bool contains(const Vec3& p) const;
 };
@@ -70,8 +70,8 @@ struct Material {
   /// Tait stiffness k, Pa. Always filled by parse_scene from whichever of stiffness,
   /// speed_of_sound or density_error the scene gave.
   double stiffness = 0.0;
-  double speed_of_sound = 0.0;  ///< c_s = sqrt(gamma k / rho0), m/s (filled by parse_scene)
-  std::string stiffness_source; ///< "stiffness", "speed_of_sound" or "density_error"
+  double speed_of_sound = 0.0;         ///< c_s = sqrt(gamma k / rho0), m/s (filled by parse_scene)
+  std::string stiffness_source;        ///< "stiffness", "speed_of_sound" or "density_error"
   bool clamp_negative_pressure = true; ///< p = max(p, 0): no tensile pull at the free surface
   double artificial_viscosity = 0.0;   ///< Monaghan alpha (dimensionless), when that effect is on
   /// Expected largest speed, m/s, used only with density_error (eta): c_s = v_max / sqrt(eta).
@@ -80,13 +80,13 @@ struct Material {
 
 /// Time stepping.
 struct TimeSettings {
-  double duration = 1.0;  ///< simulated time, s
-  double fps = 30.0;      ///< frames per second, 1/s
-  double cfl = 0.4;       ///< CFL number lambda in dt <= lambda h / (c_s + v_max)
-  double force_factor = 0.25;   ///< dt <= force_factor sqrt(h / a_max) (Monaghan 1992)
+  double duration = 1.0;         ///< simulated time, s
+  double fps = 30.0;             ///< frames per second, 1/s
+  double cfl = 0.4;              ///< CFL number lambda in dt <= lambda h / (c_s + v_max)
+  double force_factor = 0.25;    ///< dt <= force_factor sqrt(h / a_max) (Monaghan 1992)
   double viscous_factor = 0.125; ///< dt <= viscous_factor h^2 rho0 / mu (Monaghan 1992)
-  double dt_min = 1e-7;   ///< floor of the time step, s (a warning when hit)
-  double dt_max = 0.005;  ///< ceiling of the time step, s
+  double dt_min = 1e-7;          ///< floor of the time step, s (a warning when hit)
+  double dt_max = 0.005;         ///< ceiling of the time step, s
   /// Number of frames including frame 0 (the initial state): round(duration fps) + 1.
   int frame_count() const;
 };
@@ -106,23 +106,39 @@ struct ReconstructionSettings {
   std::string format = "ply";   ///< "ply", "obj", "glb" or "stl"
 };
 
+/// Number of container faces (container.open indexes them as 2 axis + side).
+inline constexpr int kFaceCount = 6;
+/// JSON name of container face 2 axis + side ("x_min", "x_max", "y_min", ...; side 0 = min).
+const char* face_name(int face);
+
 /// A validated scene.
 struct Scene {
-  std::string name;           ///< scene name (metadata, reports)
-  std::string description;    ///< free text
-  std::string source;         ///< file the scene came from ("" when parsed from text)
-  std::string hash;           ///< hex FNV-1a 64 digest of the scene file's bytes
+  std::string name;                      ///< scene name (metadata, reports)
+  std::string description;               ///< free text
+  std::string source;                    ///< file the scene came from ("" when parsed from text)
+  std::string hash;                      ///< hex FNV-1a 64 digest of the scene file's bytes
   Vec3 container_min{}, container_max{}; ///< container box, m
+  /// container.open: faces without a wall, by index 2 axis + side. Fluid leaving through one is
+  /// removed once it is a support radius beyond the box (counted in run.json).
+  std::array<bool, kFaceCount> open_faces{};
   std::vector<FluidBlock> fluid;
   double particle_spacing = 0.02; ///< lattice spacing, m
   Material material;
-  Vec3 gravity{0.0, -9.81, 0.0};  ///< m/s^2
+  Vec3 gravity{0.0, -9.81, 0.0}; ///< m/s^2
   EffectSet effects;
   TimeSettings time;
   SolverSettings solver;
   ReconstructionSettings reconstruction;
 
   double support_radius() const { return solver.support_radius * particle_spacing; }
+  /// True when face `side` (0 = min, 1 = max) of `axis` is open.
+  bool face_open(int axis, int side) const { return open_faces[2 * axis + side]; }
+  /// True when any container face is open.
+  bool any_face_open() const {
+    for (bool open : open_faces)
+      if (open) return true;
+    return false;
+  }
 };
 
 /// Reads and validates a scene file. Throws tait::InputError "FILE: path.to.field: message".

@@ -30,6 +30,8 @@ struct WorkCounters {
   std::uint64_t density_pairs = 0; ///< candidate pairs of the density pass
   std::uint64_t wall_clamps = 0;   ///< particles put back inside the container (last resort)
   std::uint64_t dt_floor_hits = 0; ///< steps whose dt was raised to time.dt_min
+  /// Fluid particles removed after leaving through an open container face (container.open).
+  std::uint64_t removed = 0;
 };
 
 /// What limited the time step.
@@ -58,7 +60,10 @@ struct StateStats {
   double kinetic_energy = 0;        ///< J
   double potential_energy = 0;      ///< J, -m g.(x - container min)
   std::array<double, 3> momentum{}; ///< kg m/s
-  std::size_t escaped = 0;          ///< fluid particles outside the container box
+  /// Fluid particles outside the container box, not counting those leaving through an open
+  /// face (container.open), which are removed a support radius beyond it.
+  std::size_t escaped = 0;
+  std::size_t particles = 0; ///< fluid particles present
 };
 
 /// The solver. Not copyable; movable.
@@ -83,6 +88,7 @@ public:
   const WorkCounters& counters() const;
   StateStats stats() const;
 
+  /// Fluid particles present now (fewer than sampled once some left through an open face).
   std::size_t fluid_count() const;
   std::size_t boundary_count() const;
   double particle_mass() const;  ///< kg
@@ -94,11 +100,14 @@ public:
   /// "cubic_spline" or "muller" (poly6/spiky/viscosity).
   std::string kernel_name() const;
 
-  /// Fills a cache frame (ordered by id, world positions) with metadata for frame `index`.
+  /// Fills a cache frame (ordered by id, world positions) with metadata for frame `index`;
+  /// particles removed at an open face are absent, so ids may have gaps.
   void fill_frame(cache::ParticleFrame& frame, int index) const;
 
-  /// State ordered by particle id, world coordinates, in double (for tests and reports).
+  /// State ordered by particle id, world coordinates, in double (for tests and reports). The
+  /// ids present are ids(), ascending (0..n-1 until a particle is removed).
   std::vector<Vec3> positions() const;
+  std::vector<std::int32_t> ids() const;
   std::vector<Vec3> velocities() const;
   std::vector<Vec3> accelerations() const; ///< of the last force evaluation, m/s^2
   std::vector<double> densities() const;
@@ -108,7 +117,8 @@ public:
   std::vector<double> boundary_volumes() const;
 
   /// Replaces the fluid particles (world positions, velocities; ids 0..n-1) and re-evaluates the
-  /// forces. For tests and hand-built cases.
+  /// forces. For tests and hand-built cases. Particles beyond an open face stay until a step
+  /// removes them.
   void set_particles(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities);
 
   /// The complete dynamic state (time, step count, counters, the particle arrays in their

@@ -205,6 +205,7 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
   counters["density_pairs"] = result.counters.density_pairs;
   counters["wall_clamps"] = result.counters.wall_clamps;
   counters["particles_removed"] = result.counters.removed;
+  counters["relaxation_steps"] = result.counters.relaxation_steps;
   json evaluations = json::object();
   for (Effect e : all_effects())
     evaluations[effect_name(e)] = result.counters.evaluations[effect_index(e)];

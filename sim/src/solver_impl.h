@@ -114,6 +114,15 @@ template <typename Real> inline constexpr int kPairLanes = static_cast<int>(32 /
 // term, for the cubic spline at support 2 spacings: 0.15 at 0.05 s, 0.66 at 0.25 s, 1.01 at
 // 0.5 s, 1.05 at 0.6 s, 0.58 at the 1.1 s wall gap), and short of the gap at which fluid rests.
 inline constexpr double kClampInset = 0.5;
+// Start-up relaxation (relax_overlaps): triggered when a particle starts above this density
+// ratio, the hard-case band's upper end (a sampled scene starts within 1.005).
+inline constexpr double kRelaxTrigger = 1.3;
+// ... and run until every particle is within this ratio: the 1% compression of a typical
+// density_error (the pressure there is 7% of the stiffness, no blast).
+inline constexpr double kRelaxTarget = 1.01;
+// Most pseudo-steps it may take: at the force limit a step moves the most compressed particle
+// by 0.03 h, so 2000 steps can carry it some 30 spacings, far more than any overlap needs.
+inline constexpr std::uint64_t kMaxRelaxSteps = 2000;
 // Fixed block size of the deterministic reductions (the split tree depends only on n).
 inline constexpr std::size_t kReduceGrain = 2048;
 // Grid cells allowed per particle before cells grow beyond the support radius: the cell tables
@@ -569,6 +578,71 @@ private:
     sort_particles();
     if (separate_coincident()) sort_particles();
     evaluate_forces();
+    const Extremes e = reduce_extremes();
+    v2max_ = e.v2max;
+    a2max_ = e.a2max;
+    relax_overlaps();
+  }
+
+  double largest_density_ratio() const {
+    return tbb::parallel_deterministic_reduce(
+               tbb::blocked_range<std::size_t>(0, n_, kReduceGrain), 0.0,
+               [&](const tbb::blocked_range<std::size_t>& r, double m) {
+                 for (std::size_t i = r.begin(); i != r.end(); ++i)
+                   m = std::max(m, double(rho_[i]));
+                 return m;
+               },
+               [](double a, double b) { return std::max(a, b); }) /
+           rho0_;
+  }
+
+  // Start-up relaxation of overlapping particles. Fluid handed to the solver overlapping
+  // (particles placed on a wall's boundary layer, piles spread by separate_coincident, user
+  // point sets) starts at up to several times rest density; the Tait pressure k((rho/rho0)^7-1)
+  // there is hundreds of times the stiffness and the blast throws the fluid about at many times
+  // the speed the stiffness was chosen for (measured: 24 m/s and 36% compression for a scene
+  // designed for 2.8 m/s). When any particle starts above kRelaxTrigger rho0, the solver first
+  // takes pseudo-steps with pressure and walls only and the velocities zeroed after each (a
+  // gradient descent on the pressure energy: each moves a particle by a dt^2 / 2), until every
+  // particle is within kRelaxTarget rho0 or kMaxRelaxSteps were taken. Then time, step count
+  // and velocities are as handed over, gravity is back, and counters().relaxation_steps tells
+  // what was done. Sampled scenes start within 0.5% of rest density and never trigger it.
+  void relax_overlaps() {
+    if (!(pair_mask_ & kPressureBit) || n_ == 0) return;
+    if (!(largest_density_ratio() > kRelaxTrigger)) return; // NaN: left to the first step
+    std::vector<Real> v0(3 * id_limit_, Real(0));
+    for (std::size_t i = 0; i < n_; ++i)
+      for (int a = 0; a < 3; ++a)
+        v0[3 * id_[i] + a] = (a == 0 ? vx_ : a == 1 ? vy_ : vz_)[i];
+    const Real g[3] = {g_[0], g_[1], g_[2]};
+    g_[0] = g_[1] = g_[2] = Real(0);
+    const WorkCounters saved = counters_;
+    auto zero_velocities = [&] {
+      std::fill(vx_.data(), vx_.data() + n_, Real(0));
+      std::fill(vy_.data(), vy_.data() + n_, Real(0));
+      std::fill(vz_.data(), vz_.data() + n_, Real(0));
+      v2max_ = 0;
+    };
+    std::uint64_t taken = 0;
+    for (; taken < kMaxRelaxSteps && largest_density_ratio() > kRelaxTarget; ++taken) {
+      zero_velocities();
+      StepLimit limit;
+      do_step(choose_dt(limit));
+    }
+    zero_velocities();
+    counters_ = saved;
+    counters_.relaxation_steps = taken;
+    steps_ = 0;
+    time_ = 0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      vx_[i] = v0[3 * id_[i]];
+      vy_[i] = v0[3 * id_[i] + 1];
+      vz_[i] = v0[3 * id_[i] + 2];
+    }
+    g_[0] = g[0], g_[1] = g[1], g_[2] = g[2];
+    evaluate_forces();
+    counters_ = saved;
+    counters_.relaxation_steps = taken;
     const Extremes e = reduce_extremes();
     v2max_ = e.v2max;
     a2max_ = e.a2max;

@@ -92,14 +92,15 @@ TEST(HardCases, VerySoftFluid) {
 // Fluid put by hand where sampling never puts it: `on_walls` moves 20 particles onto the floor
 // plane and 20 onto the x = 0 wall plane (blocks touching the faces start one wall gap inside
 // them, docs/scene-format.md); otherwise 20 particles are put on top of one another. Either
-// start is a blast (those particles begin at 2x to 20x rest density), so these cases do not
-// hold the 30% band at every frame: measured, the largest single-particle density error swings
-// between 17% and 36% for the whole first second as the splashes hit the walls (the portable
-// and the -march=native builds differ in which frame peaks). What they must do is stay finite
-// and bounded, keep every particle inside, and settle the bulk: asserted below.
+// start overlaps (those particles begin at 2.3x to 2.9x rest density, 20x before the pile is
+// spread): left alone, the blast threw the fluid about at 24 m/s and the largest density error
+// swung between 17% and 36% for the whole first second. The solver's start-up relaxation
+// (relax_overlaps) first moves the overlapping particles apart; the cases must then hold the
+// 30% band at every frame, stay finite, keep every particle inside and settle the bulk.
 struct Placed {
   double largest = 0;  // largest single-particle density error over the run
   double mean_end = 0; // mean compression at the end
+  std::uint64_t relaxation_steps = 0;
 };
 Placed run_placed(bool on_walls, const char* label) {
   const Scene s =
@@ -127,9 +128,11 @@ Placed run_placed(bool on_walls, const char* label) {
   }
   const StateStats st = solver.stats();
   result.mean_end = st.density_error_mean;
-  std::printf("[ hard case ] %s: largest density error %.1f%% over 1 s, %.1f%% at 1 s, mean "
-              "compression at 1 s %.2f%%; wall clamps %llu\n",
-              label, 100 * result.largest, 100 * st.density_error_max, 100 * result.mean_end,
+  result.relaxation_steps = solver.counters().relaxation_steps;
+  std::printf("[ hard case ] %s: %llu start-up relaxation steps, largest density error %.1f%% "
+              "over 1 s, %.1f%% at 1 s, mean compression at 1 s %.2f%%; wall clamps %llu\n",
+              label, (unsigned long long)result.relaxation_steps, 100 * result.largest,
+              100 * st.density_error_max, 100 * result.mean_end,
               (unsigned long long)solver.counters().wall_clamps);
   for (const Vec3& p : solver.positions())
     for (double c : p)
@@ -137,23 +140,27 @@ Placed run_placed(bool on_walls, const char* label) {
   return result;
 }
 
-// Bounds for the placed cases: no particle beyond 1.5 rho0 at any frame (the blast stays
-// bounded), and the bulk back at the compression the scene's eta asks for (1%).
-constexpr double kPlacedLargest = 0.5;
+// The bulk of a placed case back at the compression the scene's eta asks for (1%) at the end.
 constexpr double kPlacedMeanEnd = 0.01;
+// The relaxation must have run, and stopped well before its step cap (2000).
+constexpr std::uint64_t kPlacedRelaxationStepsMax = 1000;
 
 TEST(HardCases, ParticlesStartingExactlyOnTheWalls) {
   const Placed p = run_placed(true, "particles on the walls");
-  EXPECT_LT(p.largest, kPlacedLargest);
+  EXPECT_LT(p.largest, kMaxCompression);
   EXPECT_LT(p.mean_end, kPlacedMeanEnd);
+  EXPECT_GT(p.relaxation_steps, 0u);
+  EXPECT_LT(p.relaxation_steps, kPlacedRelaxationStepsMax);
 }
 
 TEST(HardCases, CoincidentParticlesSeparate) {
   // Twenty coincident particles would start at ~20x rest density and never separate; the
   // solver spreads them at start-up (separate_coincident) and they relax.
   const Placed p = run_placed(false, "coincident particles");
-  EXPECT_LT(p.largest, kPlacedLargest);
+  EXPECT_LT(p.largest, kMaxCompression);
   EXPECT_LT(p.mean_end, kPlacedMeanEnd);
+  EXPECT_GT(p.relaxation_steps, 0u);
+  EXPECT_LT(p.relaxation_steps, kPlacedRelaxationStepsMax);
 }
 
 TEST(HardCases, AParticleAloneInSpace) {

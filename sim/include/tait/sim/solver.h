@@ -32,6 +32,9 @@ struct WorkCounters {
   std::uint64_t dt_floor_hits = 0; ///< steps whose dt was raised to time.dt_min
   /// Fluid particles removed after leaving through an open container face (container.open).
   std::uint64_t removed = 0;
+  /// Pseudo-steps of the start-up relaxation of overlapping particles (0 unless some particle
+  /// was handed over above 1.3 rest density; Solver::set_particles, docs/scene-format.md).
+  std::uint64_t relaxation_steps = 0;
 };
 
 /// What limited the time step.

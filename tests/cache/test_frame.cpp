@@ -278,5 +278,21 @@ TEST(CacheFuzzFindings, DamagedBloscSizeIsAnInputError) {
   EXPECT_THROW(cache::read_frame(path), InputError);
 }
 
+TEST(CacheFuzzFindings, DamagedGridMetadataLengthIsRefusedBeforeOpenVdbReads) {
+  // A cache whose grid metadata entry 'file_compression' claims a type name of 1.9e9 bytes:
+  // OpenVDB allocated and read that much (24 s, mostly page faults) before refusing it. The
+  // layout check refuses it first, naming the grid.
+  const std::string path =
+      std::string(TAIT_SOURCE_DIR) + "/tests/data/fuzz/cache_reader_damaged_grid_metadata.vdb";
+  ASSERT_TRUE(std::filesystem::exists(path));
+  try {
+    cache::read_frame(path);
+    ADD_FAILURE() << "read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("damaged metadata of grid 'particles'"), std::string::npos)
+        << e.what();
+  }
+}
+
 } // namespace
 } // namespace tait

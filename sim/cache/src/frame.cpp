@@ -198,6 +198,27 @@ VdbLayout read_layout(const std::string& path) {
     const std::int64_t descriptor_end = static_cast<std::int64_t>(in.tellg());
     if (grid.begin < descriptor_end || grid.block < grid.begin || grid.end < grid.block)
       throw InputError(path + ": damaged offsets for grid '" + grid.name + "'");
+    // The grid's own metadata (uint32 compression flags, then entries as the file's) sits
+    // between its descriptor and its block offset; a damaged length there made OpenVDB
+    // allocate and read gigabytes (a fuzzed frame took 24 s to be refused).
+    in.seekg(grid.begin);
+    read.value<std::uint32_t>("grid compression");
+    const auto grid_meta_count = read.value<std::int32_t>("grid metadata count");
+    if (grid_meta_count < 0 || grid_meta_count > 4096)
+      throw InputError(path + ": damaged metadata of grid '" + grid.name + "'");
+    const std::size_t grid_meta_limit = static_cast<std::size_t>(grid.block - grid.begin);
+    for (int i = 0; i < grid_meta_count; ++i) {
+      read.text("grid metadata name", std::min(kMaxHeaderString, grid_meta_limit));
+      read.text("grid metadata type", std::min(kMaxHeaderString, grid_meta_limit));
+      const auto size = read.value<std::uint32_t>("grid metadata size");
+      if (size > grid_meta_limit)
+        throw InputError(path + ": damaged metadata of grid '" + grid.name + "' (entry " +
+                         std::to_string(i) + " claims " + std::to_string(size) + " bytes)");
+      read.skip(size, "grid metadata value");
+    }
+    if (static_cast<std::int64_t>(in.tellg()) > grid.block)
+      throw InputError(path + ": damaged metadata of grid '" + grid.name +
+                       "' (runs past its data)");
     layout.grids.push_back(grid);
     in.seekg(grid.end); // descriptors follow each grid's data
     if (!in) throw InputError(path + ": file truncated after grid '" + grid.name + "'");

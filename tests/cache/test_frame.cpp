@@ -281,7 +281,7 @@ TEST(CacheFuzzFindings, DamagedBloscSizeIsAnInputError) {
 TEST(CacheFuzzFindings, DamagedGridMetadataLengthIsRefusedBeforeOpenVdbReads) {
   // A cache whose grid metadata entry 'file_compression' claims a type name of 1.9e9 bytes:
   // OpenVDB allocated and read that much (24 s, mostly page faults) before refusing it. The
-  // layout check refuses it first, naming the grid.
+  // layout check refuses it first, naming the field.
   const std::string path =
       std::string(TAIT_SOURCE_DIR) + "/tests/data/fuzz/cache_reader_damaged_grid_metadata.vdb";
   ASSERT_TRUE(std::filesystem::exists(path));
@@ -289,7 +289,7 @@ TEST(CacheFuzzFindings, DamagedGridMetadataLengthIsRefusedBeforeOpenVdbReads) {
     cache::read_frame(path);
     ADD_FAILURE() << "read";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("damaged metadata of grid 'particles'"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("grid metadata type too long"), std::string::npos)
         << e.what();
   }
 }

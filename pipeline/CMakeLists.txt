@@ -20,6 +20,9 @@ target_link_libraries(tait_pipeline
   ZLIB::ZLIB
   PRIVATE tait_options)
 
+# tait study finds scripts/study/report.py and data/ through this (or --source-dir).
+target_compile_definitions(tait_pipeline PRIVATE TAIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 add_executable(tait main.cpp)
 target_compile_definitions(tait PRIVATE TAIT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(tait PRIVATE tait_pipeline tait_options)

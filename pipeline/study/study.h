@@ -16,6 +16,8 @@ struct StudySettings {
   bool quick = false;
   /// Folder for the CSV files (created by the caller).
   std::string out_dir;
+  /// The source tree (holds data/scenes and data/reference), read by the sweeps.
+  std::string source_dir;
   /// Run only the sweeps whose name starts with this prefix ("" = every sweep).
   std::string only;
   /// Receives one line per finished case (progress and log); may be empty.
@@ -36,6 +38,25 @@ std::string cell(double value);
 
 /// True when the sweep `name` is selected by settings.only.
 bool selected(const StudySettings& settings, const std::string& name);
+
+/// Names of the solver sweeps, in the order run_solver_sweeps runs them (each writes NAME.csv,
+/// some a second NAME_*.csv).
+const std::vector<std::string>& solver_sweep_names();
+
+/// The cases the solver sweeps run (study_sim.cpp). Exposed so the tests know how many rows
+/// each CSV must have.
+struct SolverPlan {
+  std::vector<double> dam_spacings;   ///< dam_break_front: particle spacings, m
+  double sweep_spacing = 0;           ///< spacing of compressibility, cfl, kernels_forms, m
+  std::vector<double> density_errors; ///< compressibility: target eta (dimensionless)
+  std::vector<double> cfl_numbers;    ///< cfl: CFL numbers lambda
+  std::vector<double> hydro_spacings; ///< hydrostatic: particle spacings, m
+  double hydro_settle = 0;            ///< hydrostatic: simulated settling time, s
+};
+/// The plan of the quick or the full study.
+SolverPlan solver_plan(bool quick);
+/// Number of Martin & Moyce (1952) points in data/reference/martin_moyce_1952_n2.csv.
+inline constexpr int kMartinMoycePoints = 9;
 
 /// The solver sweeps (dam break against Martin & Moyce, compressibility, CFL, kernels and forms,
 /// hydrostatic pressure). Returns the paths of the CSV files written.

@@ -37,7 +37,7 @@ void write_csv(const std::string& path, const CsvTable& table) {
       s << (c ? "," : "") << row[c];
     s << '\n';
   }
-  cache::write_file_atomically(path, s.str());
+  write_file_atomically(path, s.str());
 }
 
 } // namespace tait::study

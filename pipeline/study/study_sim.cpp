@@ -1,8 +1,766 @@
-// Solver sweeps of the study (placeholder; being written).
+// Solver sweeps of the study (docs/accuracy.md): the dam break of Martin & Moyce (1952) at several
+// particle spacings, compressibility (target density error eta), CFL number, kernels and pressure
+// forms, and the hydrostatic pressure profile. Every case is a real scene: the JSON text of a
+// shipped scene (data/scenes) with a few keys changed, parsed by tait::sim::parse_scene and run
+// through the public Solver API. Timings are the wall clock of Solver::advance_to only (not the
+// set-up, not the measurements taken between samples).
 #include "study/study.h"
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+
+#include <nlohmann/json.hpp>
+
+#include "tait/errors.h"
+#include "tait/sim/scene.h"
+#include "tait/sim/solver.h"
+
 namespace tait::study {
-std::vector<std::string> run_solver_sweeps(const StudySettings&) {
-  return {};
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using sim::Vec3;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// ---- Tunables ------------------------------------------------------------------------------
+
+// Length of the dam-break tank in column widths a. The shipped scene's tank is 5.25 a, which
+// holds only the first six Martin & Moyce points (Z <= 4.94); the last point is Z = 7.945, and
+// SPH fronts run ahead of the experiment, so the study lengthens the tank to 9.5 a: room for
+// all nine points with a front up to ~15% ahead (measured: 9-11% ahead at the last point).
+// Only the floor and walls grow (about 75% more boundary particles); the fluid is the same.
+constexpr double kTankLengthInColumns = 9.5;
+// Interval of the regular samples (stats, energy, front curve), s: 87 samples over the 0.43 s of
+// the experiment, fine enough to see a density spike of one pressure wave (c_s = 30 m/s crosses
+// the 0.23 m column in 8 ms) and cheap next to the steps (one sample per 40-150 steps).
+constexpr double kSampleInterval = 0.005;
+// Spray exclusion: particles closer than this (in support radii) are linked, and the front is
+// the largest x of the largest linked cluster. At one support radius two particles still
+// interact (pressure, viscosity); a particle farther than that from all of the bulk is
+// ballistic spray. A thin tongue at the tip stays linked, as a neighbour-count test would not.
+constexpr double kSprayLinkRadius = 1.0;
+// A front point counts only while the simulated front is more than this (in support radii) from
+// the far wall: closer, the wall's boundary particles push the front back.
+constexpr double kFarWallMargin = 1.0;
+
+// Stability criteria, judged at every sample (a violation of the density, escape or step-budget
+// test ends the run there; the energy test is applied to the whole run, which goes on, so an
+// energy-creating run still has a front error to show):
+// largest compression, a WCSPH run past 30% is no longer weakly compressible (the default
+// eta = 1% gives peaks of a few percent; the hard cases peak at 36-39% in violent impacts),
+constexpr double kUnstableDensityError = 0.30;
+// energy: kinetic energy may not exceed the initial kinetic energy plus the potential energy
+// released so far by more than this fraction of the initial potential energy (viscosity and the
+// stored compression only ever take energy away; 1% covers float round-off in the sums),
+constexpr double kEnergySlack = 0.01;
+// and a run may take at most this many times the steps the CFL limit predicts at the scene's
+// expected speed (force limits hit when accelerations explode; a blown-up run otherwise creeps
+// on at the dt floor for hours).
+constexpr double kStepBudgetFactor = 10.0;
+
+// Hydrostatic profile: samples over the settling time, the fraction at the end that is averaged
+// (a settled WCSPH tank keeps a slow sloshing mode of period ~0.9 s in the 0.6 m tank; the last
+// 40% of >= 2.5 s holds more than one period, the same choice as tests/sim/test_helpers.cpp);
+// 50 samples put 20 into that window (one every ~0.05 s), enough to average the mode out at
+// the coarse spacings where a layer holds only a few dozen particles.
+constexpr int kHydroSamples = 50;
+constexpr double kHydroAverageFraction = 0.4;
+// Particles closer than this (support radii) to a side wall are left out of the profile: within
+// one support radius the wall's boundary particles enter the density sum, beyond it they do not.
+constexpr double kHydroSideMargin = 1.0;
+
+// eta a scene without stiffness, speed_of_sound or density_error gets (docs/scene-format.md).
+constexpr double kSceneDefaultDensityError = 0.01;
+
+// ---- Plans ----------------------------------------------------------------------------------
+
+// Quick: three coarse spacings (the finest costs ~75% of the quick dam-break time), the other
+// dam sweeps at 0.01 m (~500 fluid particles, two layers deep: coarse, but eta = 0.1% and
+// CFL 0.1 need 3-4x the steps of the defaults), and the hydrostatic tank 8-12 layers deep
+// over 2.5 s. Full: four spacings including the
+// shipped 0.004 m, the dam sweeps at the shipped spacing, the tank at 0.04-0.02 m over 3 s.
+SolverPlan make_plan(bool quick) {
+  SolverPlan p;
+  p.density_errors = {0.03, 0.01, 0.003, 0.001};
+  p.cfl_numbers = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0};
+  if (quick) {
+    p.dam_spacings = {0.01, 0.008, 0.0057};
+    p.sweep_spacing = 0.01;
+    p.hydro_spacings = {0.06, 0.05, 0.04};
+    p.hydro_settle = 2.5;
+  } else {
+    p.dam_spacings = {0.008, 0.0057, 0.004, 0.0028};
+    p.sweep_spacing = 0.004;
+    p.hydro_spacings = {0.04, 0.03, 0.02};
+    p.hydro_settle = 3.0;
+  }
+  return p;
 }
+
+// ---- Helpers --------------------------------------------------------------------------------
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open (study input)");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void log_line(const StudySettings& settings, const std::string& line) {
+  if (settings.log) settings.log(line);
+}
+
+std::string fixed(double v, int digits) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.*f", digits, v);
+  return text;
+}
+
+std::string yes_no(bool b) {
+  return b ? "yes" : "no";
+}
+
+// CSV cells are written bare; keep free text free of commas and quotes.
+std::string text_cell(std::string s) {
+  for (char& c : s)
+    if (c == ',' || c == '"' || c == '\n') c = ';';
+  return s;
+}
+
+// One Martin & Moyce point, dimensionless.
+struct ReferencePoint {
+  double T = 0, Z = 0;
+};
+
+std::vector<ReferencePoint> read_reference(const std::string& path) {
+  std::istringstream in(read_text(path));
+  std::string line;
+  std::getline(in, line); // header "T,Z"
+  std::vector<ReferencePoint> points;
+  int number = 1;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.empty()) continue;
+    ReferencePoint p;
+    if (std::sscanf(line.c_str(), "%lf,%lf", &p.T, &p.Z) != 2)
+      throw InputError(path + ": line " + std::to_string(number) + ": expected T,Z");
+    points.push_back(p);
+  }
+  if (points.size() != static_cast<std::size_t>(kMartinMoycePoints))
+    throw InputError(path + ": expected " + std::to_string(kMartinMoycePoints) + " points, found " +
+                     std::to_string(points.size()));
+  return points;
+}
+
+// Union-find over particle indices.
+struct DisjointSets {
+  std::vector<std::uint32_t> parent;
+  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  std::uint32_t find(std::uint32_t i) {
+    while (parent[i] != i)
+      i = parent[i] = parent[parent[i]];
+    return i;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a), b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+// Largest x of the largest cluster of particles linked at distance <= link (spray excluded),
+// found with a uniform cell grid of edge `link` (27 cells per particle, not all pairs).
+double bulk_front_x(const std::vector<Vec3>& x, double link) {
+  if (x.empty()) return kNaN;
+  Vec3 lo = x[0];
+  for (const Vec3& p : x)
+    for (int a = 0; a < 3; ++a)
+      lo[a] = std::min(lo[a], p[a]);
+  auto cell_of = [&](const Vec3& p, int a) {
+    return static_cast<long long>(std::floor((p[a] - lo[a]) / link));
+  };
+  // Key packs three 21-bit cell coordinates (2M cells per axis: far beyond any tank here).
+  auto key = [](long long i, long long j, long long k) {
+    return (static_cast<std::uint64_t>(i) << 42) | (static_cast<std::uint64_t>(j) << 21) |
+           static_cast<std::uint64_t>(k);
+  };
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells;
+  cells.reserve(x.size());
+  for (std::uint32_t i = 0; i < x.size(); ++i)
+    cells[key(cell_of(x[i], 0), cell_of(x[i], 1), cell_of(x[i], 2))].push_back(i);
+  DisjointSets sets(x.size());
+  const double link2 = link * link;
+  for (std::uint32_t i = 0; i < x.size(); ++i) {
+    const long long ci = cell_of(x[i], 0), cj = cell_of(x[i], 1), ck = cell_of(x[i], 2);
+    for (long long di = -1; di <= 1; ++di)
+      for (long long dj = -1; dj <= 1; ++dj)
+        for (long long dk = -1; dk <= 1; ++dk) {
+          if (ci + di < 0 || cj + dj < 0 || ck + dk < 0) continue;
+          const auto it = cells.find(key(ci + di, cj + dj, ck + dk));
+          if (it == cells.end()) continue;
+          for (std::uint32_t j : it->second) {
+            if (j <= i) continue;
+            double d2 = 0;
+            for (int a = 0; a < 3; ++a)
+              d2 += (x[i][a] - x[j][a]) * (x[i][a] - x[j][a]);
+            if (d2 <= link2) sets.unite(i, j);
+          }
+        }
+  }
+  std::vector<std::uint32_t> size(x.size(), 0);
+  std::uint32_t largest = 0;
+  for (std::uint32_t i = 0; i < x.size(); ++i) {
+    const std::uint32_t r = sets.find(i);
+    if (++size[r] > size[largest]) largest = r;
+  }
+  double front = -std::numeric_limits<double>::infinity();
+  for (std::uint32_t i = 0; i < x.size(); ++i)
+    if (sets.find(i) == largest) front = std::max(front, x[i][0]);
+  return front;
+}
+
+// ---- The dam break --------------------------------------------------------------------------
+
+// The dam-break scene: data/scenes/dam_break_2d_column.json with the tank lengthened (see
+// kTankLengthInColumns) and the given keys replaced.
+struct DamBreakCase {
+  double spacing = 0;
+  double density_error = kNaN; // NaN: the scene's
+  double cfl = kNaN;           // NaN: the scene's
+  std::string kernel;          // "": the scene's
+  std::string pressure_force;  // "": the scene's
+};
+
+struct DamBreakGeometry {
+  double a = 0;        ///< column width, m
+  double omega = 0;    ///< sqrt(2 g / a), 1/s
+  double x0 = 0;       ///< x of the wall behind the column, m
+  double far_wall = 0; ///< x of the far wall, m
+};
+
+class DamBreakScenes {
+public:
+  explicit DamBreakScenes(const std::string& source_dir)
+      : path_((fs::path(source_dir) / "data" / "scenes" / "dam_break_2d_column.json").string()),
+        text_(read_text(path_)), shipped_(sim::parse_scene(text_, path_)) {
+    const json doc = json::parse(text_);
+    const auto& box = doc.at("fluid").at(0).at("box");
+    geometry_.x0 = doc.at("container").at("min").at(0).get<double>();
+    geometry_.a = box.at("max").at(0).get<double>() - box.at("min").at(0).get<double>();
+    geometry_.far_wall = geometry_.x0 + kTankLengthInColumns * geometry_.a;
+    geometry_.omega = std::sqrt(2.0 * -shipped_.gravity[1] / geometry_.a);
+    // The scene's eta; a scene giving stiffness or speed_of_sound has none (NaN).
+    const json& material = doc.at("material");
+    if (material.contains("density_error"))
+      shipped_eta_ = material.at("density_error").get<double>();
+    else if (!material.contains("stiffness") && !material.contains("speed_of_sound"))
+      shipped_eta_ = kSceneDefaultDensityError;
+  }
+
+  sim::Scene make(const DamBreakCase& c, double duration) const {
+    json doc = json::parse(text_);
+    doc["container"]["max"][0] = geometry_.far_wall;
+    doc["particle_spacing"] = c.spacing;
+    doc["time"]["duration"] = duration;
+    if (!std::isnan(c.density_error)) doc["material"]["density_error"] = c.density_error;
+    if (!std::isnan(c.cfl)) doc["time"]["cfl"] = c.cfl;
+    if (!c.kernel.empty()) doc["solver"]["kernel"] = c.kernel;
+    if (!c.pressure_force.empty()) doc["solver"]["pressure_force"] = c.pressure_force;
+    return sim::parse_scene(doc.dump(), path_ + " (study variant)");
+  }
+
+  const sim::Scene& shipped() const { return shipped_; }
+  double shipped_density_error() const { return shipped_eta_; }
+  const DamBreakGeometry& geometry() const { return geometry_; }
+
+private:
+  std::string path_, text_;
+  sim::Scene shipped_;
+  DamBreakGeometry geometry_;
+  double shipped_eta_ = kNaN;
+};
+
+// One sample of a dam-break run.
+struct FrontSample {
+  double t = 0;        ///< s
+  double front = kNaN; ///< Z_sim = x_front / a
+  int reference = -1;  ///< index of the Martin & Moyce point at this time, or -1
+  bool used = false;   ///< a reference point that enters the front error
+};
+
+struct DamBreakOutcome {
+  std::size_t fluid = 0, boundary = 0;
+  std::vector<FrontSample> samples;
+  double wall_seconds = 0; ///< advance_to only
+  double simulated = 0;    ///< s reached
+  std::uint64_t steps = 0;
+  std::uint64_t cfl_limited = 0, force_limited = 0;
+  double density_error_mean = 0; ///< time mean over the regular samples of density_error_mean
+  double density_error_max = 0;  ///< max over samples of density_error_max
+  double speed_of_sound = 0;
+  /// Largest (KE - KE0 - potential energy released) / PE0 over the samples, and when.
+  double energy_excess = -std::numeric_limits<double>::infinity();
+  double energy_excess_time = 0;
+  bool stable = true;
+  std::string reason; ///< why unstable ("" when stable)
+  // Front error over the reference points used.
+  double rms = kNaN, bias = kNaN;
+  int points_used = 0;
+};
+
+DamBreakOutcome run_dam_break(const DamBreakScenes& scenes, const DamBreakCase& c,
+                              const std::vector<ReferencePoint>& reference) {
+  const DamBreakGeometry& g = scenes.geometry();
+  const double t_end = reference.back().T / g.omega;
+  const sim::Scene scene = scenes.make(c, t_end);
+  sim::Solver solver(scene);
+  DamBreakOutcome out;
+  out.fluid = solver.fluid_count();
+  out.boundary = solver.boundary_count();
+  out.speed_of_sound = solver.speed_of_sound();
+
+  // Sample times: the regular grid and the experiment's times (t = 0 at release).
+  struct Stop {
+    double t;
+    int reference;
+  };
+  std::vector<Stop> stops;
+  for (int k = 1; k * kSampleInterval < t_end; ++k)
+    stops.push_back({k * kSampleInterval, -1});
+  for (std::size_t r = 0; r < reference.size(); ++r)
+    stops.push_back({reference[r].T / g.omega, static_cast<int>(r)});
+  std::sort(stops.begin(), stops.end(), [](const Stop& l, const Stop& r) { return l.t < r.t; });
+
+  const sim::StateStats initial = solver.stats();
+  const double h = scene.support_radius() / 2.0; // smoothing length of the CFL limit
+  const double v_max = scene.material.max_speed > 0 ? scene.material.max_speed : 0.0;
+  const double dt_cfl = scene.time.cfl * h / (solver.speed_of_sound() + v_max);
+  const double step_budget = kStepBudgetFactor * (t_end / dt_cfl) + 1000.0;
+  const double link = kSprayLinkRadius * scene.support_radius();
+  const double wall_margin = kFarWallMargin * scene.support_radius();
+
+  double mean_sum = 0;
+  int mean_count = 0;
+  bool wall_reached = false;
+  for (const Stop& stop : stops) {
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      const sim::AdvanceReport report = solver.advance_to(stop.t);
+      out.cfl_limited += report.limits[static_cast<std::size_t>(sim::StepLimit::cfl)];
+      out.force_limited += report.limits[static_cast<std::size_t>(sim::StepLimit::force)];
+    } catch (const RunError& e) {
+      out.wall_seconds += seconds_since(start);
+      out.stable = false;
+      out.reason = std::string("non-finite value (RunError): ") + e.what();
+      break;
+    }
+    out.wall_seconds += seconds_since(start);
+    out.simulated = solver.time();
+    const sim::StateStats st = solver.stats();
+    if (stop.reference < 0) mean_sum += st.density_error_mean, ++mean_count;
+    out.density_error_max = std::max(out.density_error_max, st.density_error_max);
+
+    FrontSample sample;
+    sample.t = stop.t;
+    sample.reference = stop.reference;
+    const double front_x = bulk_front_x(solver.positions(), link) + 0.5 * scene.particle_spacing;
+    sample.front = (front_x - g.x0) / g.a;
+    // A point counts while the front has never come within the margin of the far wall (and the
+    // experiment's front is inside the tank too).
+    wall_reached = wall_reached || front_x + wall_margin >= g.far_wall;
+    if (stop.reference >= 0 && !wall_reached) {
+      const ReferencePoint& r = reference[static_cast<std::size_t>(stop.reference)];
+      sample.used = g.x0 + r.Z * g.a + wall_margin < g.far_wall;
+    }
+    out.samples.push_back(sample);
+
+    const double released = initial.potential_energy - st.potential_energy;
+    const double excess =
+        (st.kinetic_energy - initial.kinetic_energy - released) / initial.potential_energy;
+    if (excess > out.energy_excess) out.energy_excess = excess, out.energy_excess_time = stop.t;
+    if (st.density_error_max > kUnstableDensityError) {
+      out.stable = false;
+      out.reason = "density error " + fixed(100 * st.density_error_max, 1) +
+                   "% at t = " + fixed(stop.t, 3) + " s";
+    } else if (st.escaped > 0) {
+      out.stable = false;
+      out.reason =
+          std::to_string(st.escaped) + " particles escaped by t = " + fixed(stop.t, 3) + " s";
+    } else if (static_cast<double>(solver.steps()) > step_budget) {
+      out.stable = false;
+      out.reason = "step budget (" + fixed(step_budget, 0) +
+                   " steps) exceeded at t = " + fixed(stop.t, 3) + " s";
+    }
+    if (!out.stable) break;
+  }
+  out.steps = solver.steps();
+  out.density_error_mean = mean_count ? mean_sum / mean_count : kNaN;
+  // Energy is judged over the whole run (it does not end the run: a run that creates a little
+  // energy still has a front to measure).
+  if (out.stable && out.energy_excess > kEnergySlack) {
+    out.stable = false;
+    out.reason = "kinetic energy " + fixed(100 * out.energy_excess, 1) +
+                 "% of the initial potential energy above the energy released (largest at t = " +
+                 fixed(out.energy_excess_time, 3) + " s)";
+  }
+
+  // Front error over the experimental points reached with the front clear of the far wall.
+  double sum2 = 0, sum = 0;
+  for (const FrontSample& s : out.samples) {
+    if (!s.used) continue;
+    const double e = s.front - reference[static_cast<std::size_t>(s.reference)].Z;
+    sum2 += e * e, sum += e;
+    ++out.points_used;
+  }
+  if (out.points_used > 0) {
+    out.rms = std::sqrt(sum2 / out.points_used);
+    out.bias = sum / out.points_used;
+  }
+  return out;
+}
+
+double per_simulated_second(const DamBreakOutcome& o) {
+  return o.simulated > 0 ? o.wall_seconds / o.simulated : kNaN;
+}
+double mean_dt(const DamBreakOutcome& o) {
+  return o.steps > 0 ? o.simulated / static_cast<double>(o.steps) : kNaN;
+}
+double fraction(std::uint64_t part, std::uint64_t whole) {
+  return whole > 0 ? static_cast<double>(part) / static_cast<double>(whole) : kNaN;
+}
+
+std::string summary(const DamBreakOutcome& o) {
+  std::string s = std::to_string(o.fluid) + " particles, " + std::to_string(o.steps) + " steps, " +
+                  fixed(o.wall_seconds, 1) + " s: front RMS " + fixed(o.rms, 3) + " bias " +
+                  fixed(o.bias, 3) + " over " + std::to_string(o.points_used) +
+                  " points, density error mean " + fixed(100 * o.density_error_mean, 2) + "% max " +
+                  fixed(100 * o.density_error_max, 1) + "%";
+  if (!o.stable) s += ", UNSTABLE: " + o.reason;
+  return s;
+}
+
+bool same(double a, double b) {
+  return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), 1.0);
+}
+
+// ---- Sweeps ---------------------------------------------------------------------------------
+
+std::string out_path(const StudySettings& settings, const std::string& file) {
+  return (fs::path(settings.out_dir) / file).string();
+}
+
+// The columns every dam-break sweep shares, after its own case columns.
+const std::vector<std::string> kOutcomeColumns = {"particles",
+                                                  "boundary_particles",
+                                                  "rms_error",
+                                                  "bias",
+                                                  "points_used",
+                                                  "simulated",
+                                                  "wall_seconds",
+                                                  "wall_per_simulated_second",
+                                                  "steps",
+                                                  "mean_dt",
+                                                  "cfl_limited_fraction",
+                                                  "force_limited_fraction",
+                                                  "density_error_mean",
+                                                  "density_error_max",
+                                                  "energy_excess",
+                                                  "stable",
+                                                  "reason"};
+
+std::vector<std::string> outcome_cells(const DamBreakOutcome& o) {
+  return {std::to_string(o.fluid),
+          std::to_string(o.boundary),
+          cell(o.rms),
+          cell(o.bias),
+          std::to_string(o.points_used),
+          cell(o.simulated),
+          cell(o.wall_seconds),
+          cell(per_simulated_second(o)),
+          std::to_string(o.steps),
+          cell(mean_dt(o)),
+          cell(fraction(o.cfl_limited, o.steps)),
+          cell(fraction(o.force_limited, o.steps)),
+          cell(o.density_error_mean),
+          cell(o.density_error_max),
+          cell(o.energy_excess),
+          yes_no(o.stable),
+          text_cell(o.reason)};
+}
+
+// A table with the case columns, the shared outcome columns, then `extra` columns.
+CsvTable outcome_table(std::vector<std::string> case_columns,
+                       const std::vector<std::string>& extra) {
+  CsvTable table;
+  table.columns = std::move(case_columns);
+  table.columns.insert(table.columns.end(), kOutcomeColumns.begin(), kOutcomeColumns.end());
+  table.columns.insert(table.columns.end(), extra.begin(), extra.end());
+  return table;
+}
+
+void add_row(CsvTable& table, std::vector<std::string> case_cells, const DamBreakOutcome& o,
+             const std::vector<std::string>& extra) {
+  const std::vector<std::string> cells = outcome_cells(o);
+  case_cells.insert(case_cells.end(), cells.begin(), cells.end());
+  case_cells.insert(case_cells.end(), extra.begin(), extra.end());
+  table.rows.push_back(std::move(case_cells));
+}
+
+std::vector<std::string> dam_break_front(const StudySettings& settings, const SolverPlan& plan,
+                                         const DamBreakScenes& scenes,
+                                         const std::vector<ReferencePoint>& reference) {
+  CsvTable table = outcome_table({"spacing"}, {"tank_length", "default"});
+  CsvTable series{{"spacing", "t", "T", "Z_sim", "Z_exp", "used"}, {}};
+  const DamBreakGeometry& g = scenes.geometry();
+  for (double spacing : plan.dam_spacings) {
+    DamBreakCase c;
+    c.spacing = spacing;
+    const DamBreakOutcome o = run_dam_break(scenes, c, reference);
+    log_line(settings, "dam_break_front: spacing " + cell(spacing) + " m: " + summary(o));
+    add_row(table, {cell(spacing)}, o,
+            {cell(kTankLengthInColumns), yes_no(same(spacing, scenes.shipped().particle_spacing))});
+    for (const FrontSample& s : o.samples) {
+      const double z_exp =
+          s.reference >= 0 ? reference[static_cast<std::size_t>(s.reference)].Z : kNaN;
+      series.rows.push_back({cell(spacing), cell(s.t), cell(s.t * g.omega), cell(s.front),
+                             cell(z_exp), yes_no(s.used)});
+    }
+  }
+  const std::string a = out_path(settings, "dam_break_front.csv");
+  const std::string b = out_path(settings, "dam_break_front_series.csv");
+  write_csv(a, table);
+  write_csv(b, series);
+  return {a, b};
+}
+
+std::vector<std::string> compressibility(const StudySettings& settings, const SolverPlan& plan,
+                                         const DamBreakScenes& scenes,
+                                         const std::vector<ReferencePoint>& reference) {
+  CsvTable table = outcome_table({"eta", "spacing", "speed_of_sound"}, {"default"});
+  for (double eta : plan.density_errors) {
+    DamBreakCase c;
+    c.spacing = plan.sweep_spacing;
+    c.density_error = eta;
+    const DamBreakOutcome o = run_dam_break(scenes, c, reference);
+    log_line(settings, "compressibility: eta " + cell(eta) + ": " + summary(o));
+    add_row(table, {cell(eta), cell(c.spacing), cell(o.speed_of_sound)}, o,
+            {yes_no(same(eta, scenes.shipped_density_error()))});
+  }
+  const std::string path = out_path(settings, "compressibility.csv");
+  write_csv(path, table);
+  return {path};
+}
+
+std::vector<std::string> cfl_sweep(const StudySettings& settings, const SolverPlan& plan,
+                                   const DamBreakScenes& scenes,
+                                   const std::vector<ReferencePoint>& reference) {
+  CsvTable table = outcome_table({"cfl", "spacing"}, {"default"});
+  for (double cfl : plan.cfl_numbers) {
+    DamBreakCase c;
+    c.spacing = plan.sweep_spacing;
+    c.cfl = cfl;
+    const DamBreakOutcome o = run_dam_break(scenes, c, reference);
+    log_line(settings, "cfl: " + cell(cfl) + ": " + summary(o));
+    add_row(table, {cell(cfl), cell(c.spacing)}, o, {yes_no(same(cfl, scenes.shipped().time.cfl))});
+  }
+  const std::string path = out_path(settings, "cfl.csv");
+  write_csv(path, table);
+  return {path};
+}
+
+std::vector<std::string> kernels_forms(const StudySettings& settings, const SolverPlan& plan,
+                                       const DamBreakScenes& scenes,
+                                       const std::vector<ReferencePoint>& reference) {
+  CsvTable table = outcome_table({"kernel", "pressure_force", "spacing"}, {"default"});
+  // The scene-format names (docs/scene-format.md, "solver").
+  const char* kernels[] = {"cubic_spline", "muller"};
+  const char* forms[] = {"density_weighted", "average"};
+  const sim::SolverSettings& shipped = scenes.shipped().solver;
+  for (const char* kernel : kernels)
+    for (const char* form : forms) {
+      DamBreakCase c;
+      c.spacing = plan.sweep_spacing;
+      c.kernel = kernel;
+      c.pressure_force = form;
+      const DamBreakOutcome o = run_dam_break(scenes, c, reference);
+      log_line(settings,
+               std::string("kernels_forms: ") + kernel + " / " + form + ": " + summary(o));
+      const bool is_default =
+          (shipped.kernel == sim::KernelFamily::muller) == (std::string(kernel) == "muller") &&
+          (shipped.pressure_form == sim::PressureForm::average) == (std::string(form) == "average");
+      add_row(table, {kernel, form, cell(c.spacing)}, o, {yes_no(is_default)});
+    }
+  const std::string path = out_path(settings, "kernels_forms.csv");
+  write_csv(path, table);
+  return {path};
+}
+
+// ---- Hydrostatic pressure --------------------------------------------------------------------
+
+struct DepthBin {
+  double depth_sum = 0, pressure_sum = 0;
+  std::size_t count = 0;
+};
+
+std::vector<std::string> hydrostatic(const StudySettings& settings, const SolverPlan& plan) {
+  const std::string scene_path =
+      (fs::path(settings.source_dir) / "data" / "scenes" / "hydrostatic_tank.json").string();
+  const std::string text = read_text(scene_path);
+  const double shipped_spacing = sim::parse_scene(text, scene_path).particle_spacing;
+  CsvTable profile{
+      {"spacing", "layer", "depth", "pressure", "rho0_g_depth", "relative_error", "samples"}, {}};
+  CsvTable summary_table{{"spacing", "particles", "layers", "rms_relative_error",
+                          "rms_relative_error_interior", "floor_layer_relative_error",
+                          "density_error_mean", "wall_seconds", "steps", "settle", "side_margin",
+                          "averaged_from", "escaped", "default"},
+                         {}};
+  for (double spacing : plan.hydro_spacings) {
+    json doc = json::parse(text);
+    doc["particle_spacing"] = spacing;
+    doc["time"]["duration"] = plan.hydro_settle;
+    const sim::Scene scene = sim::parse_scene(doc.dump(), scene_path + " (study variant)");
+    sim::Solver solver(scene);
+    const double s = spacing, H = scene.support_radius();
+    const double rho0 = scene.material.rest_density, g = -scene.gravity[1];
+    const double margin = kHydroSideMargin * H;
+    const int first_averaged =
+        kHydroSamples - static_cast<int>(kHydroAverageFraction * kHydroSamples) + 1;
+    std::vector<DepthBin> bins;
+    double wall_seconds = 0;
+    int averaged = 0;
+    for (int k = 1; k <= kHydroSamples; ++k) {
+      const auto start = std::chrono::steady_clock::now();
+      solver.advance_to(plan.hydro_settle * k / kHydroSamples);
+      wall_seconds += seconds_since(start);
+      if (k < first_averaged) continue;
+      ++averaged;
+      const std::vector<Vec3> x = solver.positions();
+      const std::vector<double> p = solver.pressures();
+      // Free surface: mean height of the top layer plus half a spacing (the layer's extent).
+      double y_max = -1e300;
+      for (const Vec3& q : x)
+        y_max = std::max(y_max, q[1]);
+      double top = 0;
+      std::size_t top_n = 0;
+      for (const Vec3& q : x)
+        if (q[1] > y_max - 0.5 * s) top += q[1], ++top_n;
+      const double surface = top / double(std::max<std::size_t>(top_n, 1)) + 0.5 * s;
+      for (std::size_t i = 0; i < x.size(); ++i) {
+        const bool away = x[i][0] - scene.container_min[0] > margin &&
+                          scene.container_max[0] - x[i][0] > margin &&
+                          x[i][2] - scene.container_min[2] > margin &&
+                          scene.container_max[2] - x[i][2] > margin;
+        if (!away) continue;
+        const double depth = surface - x[i][1];
+        // Layer k holds depths [k s, (k+1) s): particle centres sit near (k + 1/2) s.
+        const auto layer = static_cast<std::size_t>(std::max(0.0, std::floor(depth / s)));
+        if (layer >= bins.size()) bins.resize(layer + 1);
+        bins[layer].depth_sum += depth;
+        bins[layer].pressure_sum += p[i];
+        ++bins[layer].count;
+      }
+    }
+    const sim::StateStats st = solver.stats();
+    // The deepest populated layer is the one on the floor.
+    std::size_t floor_layer = 0;
+    for (std::size_t b = 0; b < bins.size(); ++b)
+      if (bins[b].count > 0) floor_layer = b;
+    double sum2 = 0, sum2_interior = 0, floor_error = kNaN;
+    int n = 0, n_interior = 0, layers = 0;
+    for (std::size_t b = 0; b < bins.size(); ++b) {
+      if (bins[b].count == 0) continue;
+      ++layers;
+      const double depth = bins[b].depth_sum / double(bins[b].count);
+      const double pressure = bins[b].pressure_sum / double(bins[b].count);
+      const double expected = rho0 * g * depth;
+      const double error = expected > 0 ? pressure / expected - 1.0 : kNaN;
+      profile.rows.push_back({cell(spacing), std::to_string(b), cell(depth), cell(pressure),
+                              cell(expected), cell(error),
+                              std::to_string(bins[b].count / std::size_t(averaged))});
+      if (b == 0 || !std::isfinite(error)) continue; // the top layer: kernel deficit, clamp
+      sum2 += error * error, ++n;
+      if (b == floor_layer)
+        floor_error = error;
+      else
+        sum2_interior += error * error, ++n_interior;
+    }
+    const double rms = n ? std::sqrt(sum2 / n) : kNaN;
+    const double rms_interior = n_interior ? std::sqrt(sum2_interior / n_interior) : kNaN;
+    log_line(settings, "hydrostatic: spacing " + cell(spacing) +
+                           " m: " + std::to_string(solver.fluid_count()) + " particles, " +
+                           std::to_string(solver.steps()) + " steps, " + fixed(wall_seconds, 1) +
+                           " s: RMS relative pressure error " + fixed(100 * rms, 2) +
+                           "% (interior " + fixed(100 * rms_interior, 2) + "%, floor layer " +
+                           fixed(100 * floor_error, 1) + "%)");
+    summary_table.rows.push_back(
+        {cell(spacing), std::to_string(solver.fluid_count()), std::to_string(layers), cell(rms),
+         cell(rms_interior), cell(floor_error), cell(st.density_error_mean), cell(wall_seconds),
+         std::to_string(solver.steps()), cell(plan.hydro_settle), cell(margin),
+         cell(plan.hydro_settle * (first_averaged - 1) / kHydroSamples), std::to_string(st.escaped),
+         yes_no(same(spacing, shipped_spacing))});
+  }
+  const std::string a = out_path(settings, "hydrostatic.csv");
+  const std::string b = out_path(settings, "hydrostatic_summary.csv");
+  write_csv(a, profile);
+  write_csv(b, summary_table);
+  return {a, b};
+}
+
+} // namespace
+
+const std::vector<std::string>& solver_sweep_names() {
+  static const std::vector<std::string> names = {"dam_break_front", "compressibility", "cfl",
+                                                 "kernels_forms", "hydrostatic"};
+  return names;
+}
+
+SolverPlan solver_plan(bool quick) {
+  return make_plan(quick);
+}
+
+std::vector<std::string> run_solver_sweeps(const StudySettings& settings) {
+  const SolverPlan plan = make_plan(settings.quick);
+  const auto& names = solver_sweep_names();
+  const bool any = std::any_of(names.begin(), names.end(),
+                               [&](const std::string& n) { return selected(settings, n); });
+  if (!any) return {};
+  std::vector<std::string> written;
+  auto append = [&](const std::vector<std::string>& paths) {
+    written.insert(written.end(), paths.begin(), paths.end());
+  };
+  const bool dam_needed = selected(settings, "dam_break_front") ||
+                          selected(settings, "compressibility") || selected(settings, "cfl") ||
+                          selected(settings, "kernels_forms");
+  if (dam_needed) {
+    const DamBreakScenes scenes(settings.source_dir);
+    const std::vector<ReferencePoint> reference = read_reference(
+        (fs::path(settings.source_dir) / "data" / "reference" / "martin_moyce_1952_n2.csv")
+            .string());
+    if (selected(settings, "dam_break_front"))
+      append(dam_break_front(settings, plan, scenes, reference));
+    if (selected(settings, "compressibility"))
+      append(compressibility(settings, plan, scenes, reference));
+    if (selected(settings, "cfl")) append(cfl_sweep(settings, plan, scenes, reference));
+    if (selected(settings, "kernels_forms"))
+      append(kernels_forms(settings, plan, scenes, reference));
+  }
+  if (selected(settings, "hydrostatic")) append(hydrostatic(settings, plan));
+  return written;
+}
+
 } // namespace tait::study

@@ -10,3 +10,8 @@ tait_add_test(test_batch SOURCES test_batch.cpp LIBS tait_pipeline util)
 tait_add_test(test_end_to_end SOURCES test_end_to_end.cpp LIBS tait_cache tait_reconstruct)
 add_dependencies(test_end_to_end tait)
 target_include_directories(test_end_to_end PRIVATE ${PROJECT_SOURCE_DIR}/tests/cache)
+
+# The quick accuracy study (tait study --quick, about a minute on 2 cores): every CSV has its
+# rows and errors fall with resolution where theory says they must.
+tait_add_test(test_study SOURCES test_study.cpp LIBS tait_pipeline LABEL slow)
+add_dependencies(test_study tait)

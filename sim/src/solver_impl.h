@@ -1250,7 +1250,17 @@ private:
             }
             Real axi = 0, ayi = 0, azi = 0;
             if constexpr (kPressure) {
-              const Real pb = F == PressureForm::density_weighted ? pi : pi * inv_rhoi * inv_rhoi;
+              // The wall term carries the same factor as the fluid pair term of the form. The
+              // density-weighted pair term is what the summation density's change implies
+              // (p_i/rho_i^2 drho_i/dt summed = the work of the forces), so energy is conserved.
+              // The average form's pair term is about half of that (sum_j V_j (p_i + p_j)/2
+              // grad W ~ grad p / 2 in the interior): with a full wall term, fluid compressed
+              // by fluid and released by a wall gains half the difference each time (measured
+              // in the 2-D dam break: kinetic energy above the potential energy released by 8x
+              // the initial potential energy within 0.5 s). With the half wall term the energy
+              // excess stays below 0.3% (deep slab) and 6% (4-layer slab) of it; tests/sim.
+              const Real pb =
+                  F == PressureForm::density_weighted ? pi : Real(0.5) * pi * inv_rhoi * inv_rhoi;
               const Real pf = F == PressureForm::density_weighted ? m : Real(0.5) * m * inv_rhoi;
               axi -= pf * pax + pb * bax;
               ayi -= pf * pay + pb * bay;

@@ -435,3 +435,44 @@ TEST(Solver, CheckpointAfterParticlesLeftContinuesBitIdentically) {
   EXPECT_THROW(c.restore(damaged), tait::InputError);
   EXPECT_EQ(c.fluid_count(), sampled); // unchanged
 }
+
+namespace {
+// Mechanical energy gained in a dam break (largest K + gravity PE above the start, over the
+// run, as a fraction of the potential energy above the floor at the start). Walls do no work
+// and viscosity only removes energy, so a consistent pressure force gains none.
+double largest_energy_gain(const std::string& kernel, const std::string& form) {
+  Scene scene = make_scene(R"(["gravity", "pressure", "viscosity", "walls"])",
+                           R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.3, 0.12]}}])",
+                           R"({"min": [0, 0, 0], "max": [0.6, 0.4, 0.12]})",
+                           R"({"rest_density": 1000, "viscosity": 0.001, "density_error": 0.01})",
+                           R"(, "solver": {"kernel": ")" + kernel + R"(", "pressure_force": ")" +
+                               form + R"("})");
+  scene.particle_spacing = 0.015; // 8 layers deep: walls matter, the run stays short
+  Solver solver(scene);
+  const StateStats start = solver.stats();
+  const double e0 = start.kinetic_energy + start.potential_energy;
+  double gain = -1e300;
+  for (int k = 1; k <= 30; ++k) {
+    solver.advance_to(0.01 * k);
+    const StateStats s = solver.stats();
+    gain = std::max(gain, s.kinetic_energy + s.potential_energy - e0);
+  }
+  const double relative = gain / start.potential_energy;
+  std::printf("[ energy ] %s / %s: largest gain %.4f of the initial potential energy\n",
+              kernel.c_str(), form.c_str(), relative);
+  return relative;
+}
+// Allowed gain: 1% of the initial potential energy (float round-off and the time integration
+// are far below it; the inconsistent wall term of the average form gained 30% here).
+constexpr double kEnergyGainAllowed = 0.01;
+} // namespace
+
+TEST(Solver, PressureForcesCreateNoEnergyInADamBreak) {
+  EXPECT_LT(largest_energy_gain("cubic_spline", "density_weighted"), kEnergyGainAllowed);
+  EXPECT_LT(largest_energy_gain("cubic_spline", "average"), kEnergyGainAllowed);
+  // Mueller's kernel set takes densities from poly6 and forces from spiky, so its pressure
+  // force is not the one the density change implies and it does gain energy (measured in the
+  // accuracy study, docs/accuracy.md); printed, not asserted.
+  largest_energy_gain("muller", "density_weighted");
+  largest_energy_gain("muller", "average");
+}

@@ -100,8 +100,11 @@ SolverPlan make_plan(bool quick) {
     p.hydro_spacings = {0.06, 0.05, 0.04};
     p.hydro_settle = 2.5;
   } else {
+    // Four spacings, halving twice by sqrt(2) steps down to below the shipped scene's 4 mm.
     p.dam_spacings = {0.008, 0.0057, 0.004, 0.0028};
-    p.sweep_spacing = 0.004;
+    // The compressibility, CFL and kernel sweeps at 5.7 mm: 30 runs, about a quarter of the
+    // cost of each at 4 mm, and their comparisons are relative (same spacing for all rows).
+    p.sweep_spacing = 0.0057;
     p.hydro_spacings = {0.04, 0.03, 0.02};
     p.hydro_settle = 3.0;
   }

@@ -1,4 +1,8 @@
 # tait_sim: scene parsing, particle storage, kernels, neighbour grid, effects, time stepping.
+# Mesh colliders (tait_colliders): assimp, CGAL and OpenVDB behind one target; not linked
+# into tait_sim yet.
+add_subdirectory(colliders)
+
 add_library(tait_sim
   src/scene.cpp
   src/solver.cpp

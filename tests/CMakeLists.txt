@@ -13,7 +13,7 @@ endfunction()
 
 add_subdirectory(cache)
 add_subdirectory(pipeline)
-foreach(suite sim reconstruct bad_input hard_cases)
+foreach(suite sim reconstruct colliders bad_input hard_cases)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})
   endif()

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <random>
 #include <string>
+#include <thread>
 #include <unordered_map>
 
 #include "tait/colliders/collider.h"
@@ -280,6 +281,33 @@ TEST(Colliders, InvertedAndStlMeshesAreFixedAndWelded) {
   EXPECT_NEAR(s.volume, 1.0, 1e-12);
 }
 
+TEST(Colliders, PlyIsReadAndANonManifoldMeshIsRefusedByTheInsideTest) {
+  const ColliderMesh box = load_collider(mesh_path("box.obj"), ColliderPlacement{});
+  // ASCII PLY of the box: same topology and volume.
+  const std::string ply = temp_dir() + "/box.ply";
+  {
+    std::ofstream f(ply);
+    f << "ply\nformat ascii 1.0\nelement vertex " << box.vertices.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\nelement face "
+      << box.triangles.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
+    for (const auto& v : box.vertices)
+      f << v[0] << " " << v[1] << " " << v[2] << "\n";
+    for (const auto& t : box.triangles)
+      f << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+  }
+  const ColliderMesh p = load_collider(ply, ColliderPlacement{});
+  EXPECT_TRUE(p.closed && p.manifold && p.outward);
+  EXPECT_NEAR(p.volume, 1.0, 1e-12);
+  // Three triangles on one edge (a "book" of three pages): not manifold.
+  const std::string book = temp_dir() + "/book.obj";
+  std::ofstream(book) << "v 0 0 0\nv 0 1 0\nv 1 0 0\nv -1 0 0\nv 0 0 1\n"
+                         "f 1 2 3\nf 2 1 4\nf 1 2 5\n";
+  const ColliderMesh b = load_collider(book, ColliderPlacement{});
+  EXPECT_FALSE(b.manifold);
+  EXPECT_TRUE(has_warning(b, "not manifold"));
+  EXPECT_THROW(SolidTest{b}, tait::InputError);
+}
+
 TEST(Colliders, BadFilesAreInputErrorsNamingTheFile) {
   const std::string missing = temp_dir() + "/no_such_mesh.obj";
   const std::string garbage = temp_dir() + "/garbage.ply";
@@ -365,6 +393,33 @@ TEST(Colliders, SolidTestAgreesWithTheAnalyticSphereAwayFromTheSurface) {
   EXPECT_LE(worst_distance, tess);
   std::printf("SolidTest: %d points, %d wrong; distance within %.2e m of |r-R| (bound %.2e)\n",
               tested, wrong, worst_distance, tess);
+}
+
+TEST(Colliders, ConcurrentQueriesGiveTheSerialAnswers) {
+  const ColliderMesh m = load_collider(mesh_path("sphere.obj"), scaled(0.2));
+  const SolidTest solid(m);
+  const SignedDistanceField sdf(m, 0.01, 0.03);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> uni(-0.25, 0.25);
+  std::vector<Vec3> points(4000);
+  for (auto& p : points)
+    p = {uni(rng), uni(rng), uni(rng)};
+  std::vector<double> serial(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i)
+    serial[i] = (solid.inside(points[i]) ? 1.0 : 0.0) + solid.distance(points[i]) +
+                sdf.signed_distance(points[i]) + sdf.gradient(points[i])[0];
+  // Four threads over the same objects (2 cores: still interleaved): bitwise equal results.
+  std::vector<double> parallel(points.size());
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&, t] {
+      for (std::size_t i = t; i < points.size(); i += 4)
+        parallel[i] = (solid.inside(points[i]) ? 1.0 : 0.0) + solid.distance(points[i]) +
+                      sdf.signed_distance(points[i]) + sdf.gradient(points[i])[0];
+    });
+  for (auto& th : threads)
+    th.join();
+  EXPECT_EQ(serial, parallel);
 }
 
 TEST(Colliders, CupHollowIsNotInsideItsWallAndBottomAre) {

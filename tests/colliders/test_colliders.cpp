@@ -261,6 +261,23 @@ TEST(Colliders, InvertedAndStlMeshesAreFixedAndWelded) {
   EXPECT_TRUE(inv.outward);
   EXPECT_NEAR(inv.volume, 1.0, 1e-12);
   EXPECT_TRUE(has_warning(inv, "inside out"));
+  // Two disjoint boxes, the second inside out: only that component is reversed (volume 2).
+  const std::string pair = temp_dir() + "/box_pair.obj";
+  {
+    std::ofstream f(pair);
+    for (double shift : {0.0, 3.0})
+      for (const auto& v : box.vertices)
+        f << "v " << v[0] + shift << " " << v[1] << " " << v[2] << "\n";
+    for (const auto& t : box.triangles)
+      f << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+    for (const auto& t : box.triangles)
+      f << "f " << t[0] + 9 << " " << t[2] + 9 << " " << t[1] + 9 << "\n";
+  }
+  const ColliderMesh two = load_collider(pair, ColliderPlacement{});
+  EXPECT_TRUE(two.outward);
+  EXPECT_NEAR(two.volume, 2.0, 1e-12);
+  EXPECT_TRUE(has_warning(two, "inside out"));
+  EXPECT_TRUE(SolidTest(two).inside({3.0, 0.1, 0.2}));
   // ASCII STL: a triangle soup (36 corners); welding must give back 8 vertices, closed.
   const std::string stl = temp_dir() + "/box.stl";
   {

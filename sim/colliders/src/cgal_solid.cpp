@@ -81,20 +81,27 @@ void check_mesh(ColliderMesh& m) {
                          "rejecting fluid inside it");
   m.volume = 0.0;
   m.outward = false;
-  if (m.closed) {
-    double v = PMP::volume(mesh);
-    if (v < 0.0) {
-      PMP::reverse_face_orientations(mesh);
-      v = -v;
-      m.warnings.push_back(m.source + ": closed mesh was inside out (negative volume); "
-                                      "all triangles reversed to face outward");
-    }
-    m.volume = v;
-    m.outward = m.manifold && v > 0.0;
-  }
-  if (PMP::does_self_intersect(mesh))
+  const bool self_intersecting = PMP::does_self_intersect(mesh);
+  if (self_intersecting)
     m.warnings.push_back(m.source + ": mesh intersects itself; inside tests may be wrong near "
                                     "the intersections");
+  if (m.closed) {
+    const double before = PMP::volume(mesh);
+    if (!self_intersecting) {
+      // Each connected component outward, nested ones (a hollow) inward, so that the mesh
+      // bounds a volume; needs a closed mesh free of self-intersections.
+      PMP::orient_to_bound_a_volume(mesh);
+    } else if (before < 0.0) {
+      PMP::reverse_face_orientations(mesh); // no per-component test possible: flip the whole
+    }
+    const double after = PMP::volume(mesh);
+    // Relative 1e-9: the same triangles summed in another orientation differ only by rounding.
+    if (std::abs(after - before) > 1e-9 * std::abs(after))
+      m.warnings.push_back(m.source + ": closed mesh was inside out (negative volume, in whole "
+                                      "or in some components); reoriented to face outward");
+    m.volume = after;
+    m.outward = m.manifold && after > 0.0;
+  }
   m.area = PMP::area(mesh);
 
   m.vertices.clear();

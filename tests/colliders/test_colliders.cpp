@@ -325,6 +325,58 @@ TEST(Colliders, PlyIsReadAndANonManifoldMeshIsRefusedByTheInsideTest) {
   EXPECT_THROW(SolidTest{b}, tait::InputError);
 }
 
+std::string base64(const std::vector<unsigned char>& bytes) {
+  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const unsigned v = bytes[i] << 16 | (i + 1 < bytes.size() ? bytes[i + 1] << 8 : 0) |
+                       (i + 2 < bytes.size() ? bytes[i + 2] : 0);
+    out += table[v >> 18 & 63];
+    out += table[v >> 12 & 63];
+    out += i + 1 < bytes.size() ? table[v >> 6 & 63] : '=';
+    out += i + 2 < bytes.size() ? table[v & 63] : '=';
+  }
+  return out;
+}
+
+TEST(Colliders, GltfIsReadWithItsNodeTransform) {
+  const ColliderMesh box = load_collider(mesh_path("box.obj"), ColliderPlacement{});
+  std::vector<unsigned char> buffer;
+  auto put = [&buffer](const void* data, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    buffer.insert(buffer.end(), b, b + n);
+  };
+  for (const auto& v : box.vertices)
+    for (double c : v) {
+      const float f = static_cast<float>(c);
+      put(&f, 4);
+    }
+  for (const auto& t : box.triangles)
+    for (auto i : t) {
+      const std::uint16_t s = static_cast<std::uint16_t>(i);
+      put(&s, 2);
+    }
+  // glTF 2.0, one node translated by (0, 5, 0) holding the box; the reader must apply it.
+  const std::string gltf = temp_dir() + "/box.gltf";
+  std::ofstream(gltf)
+      << R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],)"
+      << R"("nodes":[{"mesh":0,"translation":[0,5,0]}],)"
+      << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],)"
+      << R"("accessors":[{"bufferView":0,"componentType":5126,"count":8,"type":"VEC3",)"
+      << R"("min":[-0.5,-0.5,-0.5],"max":[0.5,0.5,0.5]},)"
+      << R"({"bufferView":1,"componentType":5123,"count":36,"type":"SCALAR"}],)"
+      << R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":96},)"
+      << R"({"buffer":0,"byteOffset":96,"byteLength":72}],)"
+      << R"("buffers":[{"byteLength":168,"uri":"data:application/octet-stream;base64,)"
+      << base64(buffer) << R"("}]})";
+  const ColliderMesh g = load_collider(gltf, ColliderPlacement{});
+  EXPECT_EQ(g.vertices.size(), 8u);
+  EXPECT_TRUE(g.closed && g.manifold && g.outward);
+  EXPECT_NEAR(g.volume, 1.0, 1e-6); // float positions: exact for +-0.5, 1e-6 is slack
+  EXPECT_NEAR(g.min[1], 4.5, 1e-6);
+  EXPECT_NEAR(g.max[1], 5.5, 1e-6);
+}
+
 TEST(Colliders, BadFilesAreInputErrorsNamingTheFile) {
   const std::string missing = temp_dir() + "/no_such_mesh.obj";
   const std::string garbage = temp_dir() + "/garbage.ply";

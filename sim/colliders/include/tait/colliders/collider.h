@@ -26,8 +26,10 @@ struct ColliderPlacement {
 };
 
 /// A placed collider mesh: welded vertices in world coordinates and its triangles, with what the
-/// checks found. Orientation: if the mesh is closed and manifold but bounds a negative volume,
-/// load_collider reverses every triangle (and says so in `warnings`), so `outward` then holds.
+/// checks found. Orientation: a closed mesh is reoriented to bound a volume (CGAL
+/// orient_to_bound_a_volume: each connected component outward, a nested one inward; a
+/// self-intersecting mesh is only flipped as a whole if its volume is negative), and a change is
+/// reported in `warnings`; so `outward` holds for every closed manifold mesh returned.
 struct ColliderMesh {
   std::string source;                                  ///< the file it was read from
   std::vector<std::array<double, 3>> vertices;         ///< m, world, placed

@@ -1,8 +1,4 @@
 # tait_sim: scene parsing, particle storage, kernels, neighbour grid, effects, time stepping.
-# Mesh colliders (tait_colliders): assimp, CGAL and OpenVDB behind one target; not linked
-# into tait_sim yet.
-add_subdirectory(colliders)
-
 add_library(tait_sim
   src/scene.cpp
   src/solver.cpp
@@ -21,3 +17,7 @@ target_compile_options(tait_sim PRIVATE -fno-trapping-math)
 # `#pragma omp simd reduction` lets the pair-loop sums vectorise (see solver_impl.h); only the
 # SIMD subset of OpenMP is enabled, with no runtime library and no OpenMP threads.
 target_compile_options(tait_sim PRIVATE -fopenmp-simd)
+
+# Mesh colliders (tait_colliders): assimp, CGAL and OpenVDB behind one target; not linked
+# into tait_sim yet.
+add_subdirectory(colliders)

@@ -18,6 +18,7 @@ target_compile_options(tait_sim PRIVATE -fno-trapping-math)
 # SIMD subset of OpenMP is enabled, with no runtime library and no OpenMP threads.
 target_compile_options(tait_sim PRIVATE -fopenmp-simd)
 
-# Mesh colliders (tait_colliders): assimp, CGAL and OpenVDB behind one target; not linked
-# into tait_sim yet.
+# Mesh colliders (tait_colliders): assimp, CGAL and OpenVDB behind one target; the solver uses
+# it only through its standard-library header.
 add_subdirectory(colliders)
+target_link_libraries(tait_sim PRIVATE tait_colliders)

@@ -20,7 +20,11 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
   const auto run_start = std::chrono::steady_clock::now();
   auto frame_start = run_start;
   Solver solver(scene);
-  if (settings.on_warning) solver.set_warning_handler(settings.on_warning);
+  if (settings.on_warning) {
+    solver.set_warning_handler(settings.on_warning);
+    for (const std::string& w : solver.setup_warnings())
+      settings.on_warning(w);
+  }
 
   RunResult result;
   result.effects = scene.effects.names();

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -15,6 +16,8 @@
 #include "tait/errors.h"
 
 namespace tait::sim {
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -338,7 +341,8 @@ Scene parse_scene(const std::string& text, const std::string& file) {
   s.hash = fnv1a_hex(text);
   const ObjectReader top(root, "", file,
                          {"name", "description", "container", "particle_spacing", "fluid",
-                          "material", "gravity", "effects", "time", "solver", "reconstruction"});
+                          "colliders", "material", "gravity", "effects", "time", "solver",
+                          "reconstruction"});
   s.name = top.string("name", "", true);
   require(!s.name.empty(), file, "name", "must not be empty");
   s.description = top.string("description", "");
@@ -456,6 +460,37 @@ Scene parse_scene(const std::string& text, const std::string& file) {
   }
 
   s.gravity = top.vec3("gravity", s.gravity);
+
+  if (top.has("colliders")) {
+    const json& colliders = top.at("colliders");
+    require(colliders.is_array(), file, "colliders",
+            "expected an array of colliders, got " + type_name(colliders));
+    require(colliders.empty() || s.effects.has(Effect::walls), file, "colliders",
+            "colliders are boundary particles: list the effect \"walls\" too");
+    // Relative mesh paths are taken from the scene file's folder, so a scene and its meshes
+    // move together.
+    const fs::path folder = fs::path(file).parent_path();
+    for (std::size_t i = 0; i < colliders.size(); ++i) {
+      const std::string path = "colliders[" + std::to_string(i) + "]";
+      const ObjectReader c(colliders[i], path, file, {"mesh", "translation", "rotation", "scale"});
+      ColliderSpec spec;
+      const std::string mesh = c.string("mesh", "", true);
+      require(!mesh.empty(), file, path + ".mesh", "must name a mesh file");
+      const fs::path mesh_path(mesh);
+      spec.mesh = (mesh_path.is_relative() && !folder.empty() ? folder / mesh_path : mesh_path)
+                      .lexically_normal()
+                      .string();
+      std::error_code ec;
+      require(fs::is_regular_file(spec.mesh, ec), file, path + ".mesh",
+              "no such mesh file " + spec.mesh);
+      spec.translation = c.vec3("translation", spec.translation);
+      spec.rotation = c.vec3("rotation", spec.rotation);
+      spec.scale = c.number("scale", spec.scale);
+      require(spec.scale > 0, file, path + ".scale",
+              "must be positive (file units to m), got " + format_number(spec.scale));
+      s.colliders.push_back(spec);
+    }
+  }
 
   {
     const ObjectReader m = top.object(

@@ -1,5 +1,6 @@
 // The Solver facade, the initial sampling of a scene, and names.
 #include <cmath>
+#include <memory>
 #include <string>
 
 #include "tait/errors.h"
@@ -35,6 +36,36 @@ const char* step_limit_name(StepLimit limit) {
 }
 
 namespace {
+
+// Mesh colliders' signed distance fields (the per-step guard): voxel edge in particle spacings,
+// fine enough that the field's own error (0.05 voxel measured, tests/colliders) is a few
+// percent of a spacing ...
+constexpr double kSolidFieldVoxel = 0.5;
+// ... and narrow-band half-width in support radii: a particle moves less than 0.4 h per step
+// (CFL), so one that got in lies well within a support radius of the surface.
+constexpr double kSolidFieldBand = 1.0;
+
+struct LoadedCollider {
+  colliders::ColliderMesh mesh;
+  std::unique_ptr<colliders::SolidTest> solid;
+};
+
+std::vector<LoadedCollider> load_colliders(const Scene& scene) {
+  std::vector<LoadedCollider> out;
+  for (const ColliderSpec& spec : scene.colliders) {
+    colliders::ColliderPlacement placement;
+    placement.translation = spec.translation;
+    placement.rotation_degrees = spec.rotation;
+    placement.scale = spec.scale;
+    LoadedCollider c;
+    c.mesh = colliders::load_collider(spec.mesh, placement);
+    // Fluid sampling and the guard need an inside: a mesh that is not closed or not manifold
+    // is refused here, naming the file (SolidTest throws InputError).
+    c.solid = std::make_unique<colliders::SolidTest>(c.mesh);
+    out.push_back(std::move(c));
+  }
+  return out;
+}
 
 // Bisection steps for the wall gap: 60 halvings of [s/2, H] reach double round-off.
 constexpr int kGapBisections = 60;
@@ -92,6 +123,18 @@ InitialState sample_scene(const Scene& scene) {
   // 1.064 rho0 -- a pressure of 0.5 k that blows surface particles off the walls. Without
   // walls the lattice starts s/2 inside the container.
   const double gap = walls ? wall_gap(scene) : 0.5 * s;
+  // Mesh colliders: fluid lattice points inside a solid, or closer than the wall gap to its
+  // surface (where they would start compressed against its boundary layer), are not sampled.
+  const std::vector<LoadedCollider> solids = load_colliders(scene);
+  auto in_a_solid = [&](const Vec3& world) {
+    for (const LoadedCollider& c : solids) {
+      bool near_box = true;
+      for (int a = 0; a < 3; ++a)
+        near_box = near_box && world[a] >= c.mesh.min[a] - gap && world[a] <= c.mesh.max[a] + gap;
+      if (near_box && (c.solid->inside(world) || c.solid->distance(world) < gap)) return true;
+    }
+    return false;
+  };
   // Lattice points closer than this to a face are dropped (round-off margin on the far side).
   const double far_margin = gap - 1e-9 * s;
   std::array<int, 3> count{};
@@ -123,6 +166,7 @@ InitialState sample_scene(const Scene& scene) {
         const Vec3 world{origin[0] + local[0], origin[1] + local[1], origin[2] + local[2]};
         for (const FluidBlock& b : scene.fluid) {
           if (b.contains(world)) {
+            if (!solids.empty() && in_a_solid(world)) break;
             state.positions.push_back(local);
             state.velocities.push_back(b.velocity);
             break;
@@ -173,6 +217,29 @@ InitialState sample_scene(const Scene& scene) {
           if (!any_open || on_closed_face({i, j, k}))
             state.boundary.push_back({i * step[0], j * step[1], k * step[2]});
       }
+  }
+  // Collider surfaces: Akinci boundary particles at about the fluid spacing (their volumes
+  // psi come from the same sum as the walls'), kept where fluid can reach them (within a support
+  // radius of the container box), and a signed distance field for the time step's guard.
+  const double H = scene.support_radius();
+  for (const LoadedCollider& c : solids) {
+    for (const std::string& w : c.mesh.warnings)
+      state.warnings.push_back(w);
+    for (const auto& p : colliders::sample_surface(c.mesh, s)) {
+      const Vec3 local{p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]};
+      bool reachable = true;
+      for (int a = 0; a < 3; ++a)
+        reachable = reachable && local[a] >= -H && local[a] <= state.extent[a] + H;
+      if (reachable) state.boundary.push_back(local);
+    }
+    SolidGuard guard;
+    guard.field = std::make_shared<colliders::SignedDistanceField>(c.mesh, kSolidFieldVoxel * s,
+                                                                   kSolidFieldBand * H);
+    for (int a = 0; a < 3; ++a) {
+      guard.lower[a] = c.mesh.min[a] - origin[a];
+      guard.upper[a] = c.mesh.max[a] - origin[a];
+    }
+    state.solids.push_back(std::move(guard));
   }
   return state;
 }
@@ -234,6 +301,9 @@ void Solver::fill_frame(cache::ParticleFrame& frame, int index) const {
 }
 std::vector<Vec3> Solver::positions() const {
   return impl_->positions();
+}
+const std::vector<std::string>& Solver::setup_warnings() const {
+  return impl_->setup_warnings();
 }
 std::vector<std::int32_t> Solver::ids() const {
   return impl_->ids();

@@ -19,6 +19,7 @@
 #include <cstring>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -28,6 +29,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include "tait/colliders/collider.h"
 #include "tait/errors.h"
 #include "tait/sim/column.h"
 #include "tait/sim/grid.h"
@@ -37,10 +39,19 @@
 namespace tait::sim {
 
 /// Particles handed to the core: local coordinates (world - origin), in double.
+/// A mesh collider as the time step sees it: its signed distance field (world coordinates) and
+/// the box, in local coordinates, outside which no particle can be inside it.
+struct SolidGuard {
+  std::shared_ptr<const colliders::SignedDistanceField> field;
+  Vec3 lower{}, upper{}; ///< local, m: the mesh's bounding box
+};
+
 struct InitialState {
   std::vector<Vec3> positions;
   std::vector<Vec3> velocities;
   std::vector<Vec3> boundary;
+  std::vector<SolidGuard> solids;    ///< one per mesh collider
+  std::vector<std::string> warnings; ///< from loading the colliders (e.g. a mesh reoriented)
   /// Extent of the walled box (m, from the container's min corner): the container's, with the
   /// max faces snapped inward (by less than one spacing) onto the fluid lattice.
   Vec3 extent{};
@@ -79,6 +90,7 @@ public:
   virtual void fill_frame(cache::ParticleFrame& frame, int index) const = 0;
   virtual std::vector<Vec3> positions() const = 0;
   virtual std::vector<std::int32_t> ids() const = 0;
+  virtual const std::vector<std::string>& setup_warnings() const = 0;
   virtual std::vector<Vec3> velocities() const = 0;
   virtual std::vector<Vec3> accelerations() const = 0;
   virtual std::vector<double> densities() const = 0;
@@ -173,6 +185,8 @@ public:
     mass_ = rho0_ / sum;
 
     if (scene_.effects.has(Effect::walls)) setup_boundary(state.boundary);
+    solids_ = std::move(state.solids);
+    setup_warnings_ = std::move(state.warnings);
     load_fluid(state.positions, state.velocities);
   }
 
@@ -349,6 +363,7 @@ public:
       return Vec3{double(ax_[i]), double(ay_[i]), double(az_[i])};
     });
   }
+  const std::vector<std::string>& setup_warnings() const override { return setup_warnings_; }
   std::vector<std::int32_t> ids() const override {
     std::vector<std::int32_t> out(n_);
     const std::vector<std::uint32_t> slot = id_order_slots();
@@ -739,6 +754,7 @@ private:
                         if (local) clamps += local;
                       });
     counters_.wall_clamps += clamps.load();
+    if (!solids_.empty()) counters_.wall_clamps += guard_solids();
     if (open) remove_departed();
     sort_particles();
     evaluate_forces();
@@ -831,6 +847,49 @@ private:
       }
     }
     return clamps;
+  }
+
+  // Last line of defence for mesh colliders, as clamp_axis is for the container: a particle the
+  // collider's boundary particles did not stop (signed distance < 0) is put back kClampInset
+  // spacings outside the surface along the field's normal, with its inward normal velocity
+  // removed, and counted as a wall clamp. Only particles inside a collider's bounding box are
+  // looked at (one box test per particle and collider otherwise).
+  std::uint64_t guard_solids() {
+    const double inset = kClampInset * scene_.particle_spacing;
+    std::atomic<std::uint64_t> clamps{0};
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, n_, kGrain * 4),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+          std::uint64_t local = 0;
+          for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            const double lx = x_[i], ly = y_[i], lz = z_[i];
+            for (const SolidGuard& g : solids_) {
+              if (lx < g.lower[0] || ly < g.lower[1] || lz < g.lower[2] || lx > g.upper[0] ||
+                  ly > g.upper[1] || lz > g.upper[2])
+                continue;
+              const std::array<double, 3> world{origin_[0] + lx, origin_[1] + ly, origin_[2] + lz};
+              const double d = g.field->signed_distance(world);
+              if (!(d < 0)) continue;
+              const std::array<double, 3> n = g.field->gradient(world);
+              if (n[0] == 0 && n[1] == 0 && n[2] == 0) continue; // beyond the band: no normal
+              const double push = inset - d;
+              x_[i] = Real(lx + push * n[0]);
+              y_[i] = Real(ly + push * n[1]);
+              z_[i] = Real(lz + push * n[2]);
+              const double vn =
+                  double(vx_[i]) * n[0] + double(vy_[i]) * n[1] + double(vz_[i]) * n[2];
+              if (vn < 0) {
+                vx_[i] = Real(double(vx_[i]) - vn * n[0]);
+                vy_[i] = Real(double(vy_[i]) - vn * n[1]);
+                vz_[i] = Real(double(vz_[i]) - vn * n[2]);
+              }
+              ++local;
+              break;
+            }
+          }
+          if (local) clamps += local;
+        });
+    return clamps.load();
   }
 
   // Drops the particles walls_and_openings() marked, keeping the order of the rest (a serial
@@ -1302,7 +1361,9 @@ private:
   std::size_t n_ = 0, nb_ = 0;
   // Ids run 0..id_limit_-1; after removals (open faces) only n_ of them are present.
   std::size_t id_limit_ = 0;
-  unsigned open_mask_ = 0; // bit 2 axis + side per open face (container.open)
+  std::vector<SolidGuard> solids_;          // mesh colliders' guards
+  std::vector<std::string> setup_warnings_; // from sampling the scene
+  unsigned open_mask_ = 0;                  // bit 2 axis + side per open face (container.open)
   bool any_open_ = false;
   Column<Real> x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, rho_, pterm_, inv_rho_, scratch_;
   Column<std::int32_t> id_, iscratch_;

@@ -7,3 +7,6 @@ tait_add_test(test_sim_solver SOURCES test_solver.cpp test_helpers.cpp LIBS tait
 tait_add_test(test_sim_hydrostatic SOURCES test_hydrostatic.cpp test_helpers.cpp LIBS tait_sim)
 tait_add_test(test_sim_hydrostatic_slow SOURCES test_hydrostatic_slow.cpp test_helpers.cpp
   LIBS tait_sim LABEL slow)
+# Mesh colliders in the solver: the exact inside test of tait_colliders is the oracle.
+tait_add_test(test_sim_mesh_colliders SOURCES test_mesh_colliders.cpp test_helpers.cpp
+  LIBS tait_sim tait_colliders)

@@ -87,8 +87,8 @@ template <typename Real> struct Spiky {
   Real gradient_factor(Real /*r2*/, Real r) const {
     const Real d = std::max(radius - r, Real(0));
     // Division on a selected operand (never by zero), so the vectoriser may if-convert it.
-    const Real inv_r = r > Real(0) ? Real(1) / std::max(r, std::numeric_limits<Real>::min())
-                                   : Real(0);
+    const Real inv_r =
+        r > Real(0) ? Real(1) / std::max(r, std::numeric_limits<Real>::min()) : Real(0);
     return Real(-3) * sigma * d * d * inv_r;
   }
 };

@@ -106,6 +106,17 @@ struct ReconstructionSettings {
   std::string format = "ply";   ///< "ply", "obj", "glb" or "stl"
 };
 
+/// A mesh collider (scene "colliders"): a static solid read from a mesh file (anything assimp
+/// reads: OBJ, STL, PLY, glTF), placed as p = translation + R (scale p_file), R = Rz Ry Rx.
+/// Its surface becomes Akinci boundary particles (with the effect "walls"), fluid is not sampled
+/// inside it, and a particle that still gets in is put back out (counted as a wall clamp).
+struct ColliderSpec {
+  std::string mesh;   ///< mesh file; a relative path is taken from the scene file's folder
+  Vec3 translation{}; ///< m
+  Vec3 rotation{};    ///< degrees about the fixed x, then y, then z axis
+  double scale = 1.0; ///< uniform, file units -> m
+};
+
 /// Number of container faces (container.open indexes them as 2 axis + side).
 inline constexpr int kFaceCount = 6;
 /// JSON name of container face 2 axis + side ("x_min", "x_max", "y_min", ...; side 0 = min).
@@ -122,7 +133,8 @@ struct Scene {
   /// removed once it is a support radius beyond the box (counted in run.json).
   std::array<bool, kFaceCount> open_faces{};
   std::vector<FluidBlock> fluid;
-  double particle_spacing = 0.02; ///< lattice spacing, m
+  std::vector<ColliderSpec> colliders; ///< mesh colliders (static solids), in scene order
+  double particle_spacing = 0.02;      ///< lattice spacing, m
   Material material;
   Vec3 gravity{0.0, -9.81, 0.0}; ///< m/s^2
   EffectSet effects;

@@ -132,6 +132,8 @@ public:
   /// precision, particle count) or are damaged; the solver is unchanged then.
   void restore(const std::vector<char>& bytes);
 
+  /// Warnings from sampling the scene (a collider mesh that had to be reoriented, ...).
+  const std::vector<std::string>& setup_warnings() const;
   /// Receives warnings (dt floor hits); default prints nothing.
   void set_warning_handler(std::function<void(const std::string&)> handler);
 

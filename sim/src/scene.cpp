@@ -242,8 +242,9 @@ std::string format_gigabytes(double bytes) {
 } // namespace
 
 const std::vector<Effect>& all_effects() {
-  static const std::vector<Effect> effects = {Effect::gravity, Effect::pressure, Effect::viscosity,
-                                              Effect::artificial_viscosity, Effect::walls};
+  static const std::vector<Effect> effects = {Effect::gravity,   Effect::pressure,
+                                              Effect::viscosity, Effect::artificial_viscosity,
+                                              Effect::walls,     Effect::wall_friction};
   return effects;
 }
 
@@ -259,6 +260,8 @@ const char* effect_name(Effect e) {
     return "artificial_viscosity";
   case Effect::walls:
     return "walls";
+  case Effect::wall_friction:
+    return "wall_friction";
   }
   return "?";
 }
@@ -493,9 +496,10 @@ Scene parse_scene(const std::string& text, const std::string& file) {
   }
 
   {
-    const ObjectReader m = top.object(
-        "material", {"rest_density", "viscosity", "exponent", "stiffness", "speed_of_sound",
-                     "density_error", "max_speed", "negative_pressure", "artificial_viscosity"});
+    const ObjectReader m =
+        top.object("material", {"rest_density", "viscosity", "exponent", "stiffness",
+                                "speed_of_sound", "density_error", "max_speed", "negative_pressure",
+                                "artificial_viscosity", "wall_friction"});
     Material& mat = s.material;
     mat.rest_density = m.number("rest_density", mat.rest_density);
     require(mat.rest_density > 0, file, "material.rest_density",
@@ -515,6 +519,17 @@ Scene parse_scene(const std::string& text, const std::string& file) {
     if (s.effects.has(Effect::artificial_viscosity))
       require(mat.artificial_viscosity > 0, file, "material.artificial_viscosity",
               "the effect \"artificial_viscosity\" is listed, so alpha must be positive");
+    mat.wall_friction = m.number("wall_friction", 0.0);
+    require(mat.wall_friction >= 0, file, "material.wall_friction", "must not be negative (Pa s)");
+    if (s.effects.has(Effect::wall_friction)) {
+      require(mat.wall_friction > 0, file, "material.wall_friction",
+              "the effect \"wall_friction\" is listed, so the coefficient must be positive (Pa s)");
+      require(s.effects.has(Effect::walls), file, "effects",
+              "\"wall_friction\" couples the fluid to the walls: list \"walls\" too");
+    } else {
+      require(mat.wall_friction == 0, file, "material.wall_friction",
+              "is set but the effect \"wall_friction\" is not listed");
+    }
 
     const int given =
         int(m.has("stiffness")) + int(m.has("speed_of_sound")) + int(m.has("density_error"));

@@ -112,7 +112,8 @@ inline constexpr unsigned kPressureBit = 1u;
 inline constexpr unsigned kViscosityBit = 2u;
 inline constexpr unsigned kArtificialBit = 4u;
 inline constexpr unsigned kWallsBit = 8u;
-inline constexpr unsigned kPairMasks = 16u;
+inline constexpr unsigned kFrictionBit = 16u;
+inline constexpr unsigned kPairMasks = 32u;
 
 // Particles per TBB task in the particle loops: large enough to amortise scheduling, small
 // enough (~40 tasks at 16k particles) to balance two to a few dozen threads.
@@ -155,6 +156,7 @@ public:
     gamma_ = m.exponent;
     gamma_int_ = std::abs(gamma_ - std::round(gamma_)) < 1e-12;
     mu_ = m.viscosity;
+    mu_wall_ = m.wall_friction;
     alpha_ = m.artificial_viscosity;
     c_ = scene_.effects.has(Effect::pressure) ? m.speed_of_sound : 0.0;
     for (int a = 0; a < 3; ++a)
@@ -162,7 +164,8 @@ public:
     pair_mask_ = (scene_.effects.has(Effect::pressure) ? kPressureBit : 0u) |
                  (scene_.effects.has(Effect::viscosity) ? kViscosityBit : 0u) |
                  (scene_.effects.has(Effect::artificial_viscosity) ? kArtificialBit : 0u) |
-                 (scene_.effects.has(Effect::walls) ? kWallsBit : 0u);
+                 (scene_.effects.has(Effect::walls) ? kWallsBit : 0u) |
+                 (scene_.effects.has(Effect::wall_friction) ? kFrictionBit : 0u);
     gravity_on_ = scene_.effects.has(Effect::gravity);
     for (int f = 0; f < kFaceCount; ++f)
       if (scene_.open_faces[f]) open_mask_ |= 1u << f;
@@ -711,6 +714,9 @@ private:
     // Viscous limit (Monaghan 1992, Morris et al. 1997 eq. 23): dt <= 0.125 h^2 / nu.
     if (pair_mask_ & kViscosityBit)
       consider(t.viscous_factor * h_ * h_ * rho0_ / mu_, StepLimit::viscous);
+    // The wall coupling is the same diffusion with mu_wall: the same limit applies to it.
+    if (pair_mask_ & kFrictionBit)
+      consider(t.viscous_factor * h_ * h_ * rho0_ / mu_wall_, StepLimit::viscous);
     if (dt < t.dt_min) dt = t.dt_min, limit = StepLimit::floor;
     return dt;
   }
@@ -1057,7 +1063,12 @@ private:
 
   template <class K, PressureForm F, std::size_t... M>
   static std::array<ForcePass<K>, kPairMasks> make_force_table(std::index_sequence<M...>) {
-    return {{&SolverCore::template force_pass<K, static_cast<unsigned>(M), F>...}};
+    // Friction without walls is refused by the scene parser; those entries reuse the
+    // frictionless passes, so only the 24 meaningful sets are compiled.
+    return {{&SolverCore::template force_pass<K, effective_mask(static_cast<unsigned>(M)), F>...}};
+  }
+  static constexpr unsigned effective_mask(unsigned m) {
+    return (m & kFrictionBit) && !(m & kWallsBit) ? (m & ~kFrictionBit) : m;
   }
   template <class K, PressureForm F>
   static const std::array<ForcePass<K>, kPairMasks>& force_table() {
@@ -1188,8 +1199,11 @@ private:
     constexpr bool kViscosity = (M & kViscosityBit) != 0;
     constexpr bool kArtificial = (M & kArtificialBit) != 0;
     constexpr bool kWalls = (M & kWallsBit) != 0;
+    constexpr bool kFriction = kWalls && (M & kFrictionBit) != 0;
     constexpr bool kGradient = kPressure || kArtificial;
     const Real m = Real(mass_), mu = Real(mu_);
+    const Real mu_wall = Real(mu_wall_), inv_rho0 = Real(1.0 / rho0_);
+    (void)mu_wall, (void)inv_rho0;
     // Monaghan 1992's regulariser 0.01 h^2 keeps Pi_ij finite for close pairs.
     const Real eps2 = Real(0.01 * h_ * h_);
     const Real alpha_c_h = Real(alpha_ * c_ * h_);
@@ -1278,13 +1292,16 @@ private:
             const Real aax = lane_sum(sax), aay = lane_sum(say), aaz = lane_sum(saz);
             (void)pax, (void)pay, (void)paz, (void)vax, (void)vay, (void)vaz;
             (void)aax, (void)aay, (void)aaz;
-            Real bax = 0, bay = 0, baz = 0;
-            if constexpr (kWalls && kPressure) {
+            Real bax = 0, bay = 0, baz = 0, blap = 0;
+            if constexpr (kWalls && (kPressure || kFriction)) {
               // Akinci et al. 2012 eq. 10: a_i -= sum_b psi_b p_i/rho_i^2 grad W_ib (the fluid
               // particle's own pressure acts on the wall). Full mirroring of the density-
               // weighted pair term (twice this) was measured unstable at rest: the hydrostatic
               // tank test never settles (KE stays at 40% of its peak, densities -10%).
-              alignas(64) Real sx[kL] = {}, sy[kL] = {}, sz[kL] = {};
+              // Wall friction: the fluid's viscous term against boundary particles at rest,
+              // mu_wall / rho_i sum_b V_b (0 - v_i) L_ib with V_b = psi_b / rho0 (Akinci et al.
+              // 2012 treat the boundary as fluid of volume V_b; the Laplacian as the fluid's).
+              alignas(64) Real sx[kL] = {}, sy[kL] = {}, sz[kL] = {}, sl[kL] = {};
               {
                 typename NeighbourGrid<Real>::CandidateRows rows;
                 bgrid_.candidate_rows(xi, yi, zi, radius, rows);
@@ -1298,15 +1315,25 @@ private:
                       const std::size_t j = std::size_t(j0) + std::size_t(l);
                       const Real dx = xi - BX[j], dy = yi - BY[j], dz = zi - BZ[j];
                       const Real r2 = dx * dx + dy * dy + dz * dz;
-                      const Real w = BPSI[j] * kernels.gradient_factor(r2, std::sqrt(r2));
-                      const Real t = l < live ? w : Real(0);
-                      sx[l] += t * dx, sy[l] += t * dy, sz[l] += t * dz;
+                      const Real rr = std::sqrt(r2);
+                      (void)rr;
+                      if constexpr (kPressure) {
+                        const Real w = BPSI[j] * kernels.gradient_factor(r2, rr);
+                        const Real t = l < live ? w : Real(0);
+                        sx[l] += t * dx, sy[l] += t * dy, sz[l] += t * dz;
+                      }
+                      if constexpr (kFriction) {
+                        const Real w = BPSI[j] * kernels.laplacian(r2, rr);
+                        sl[l] += l < live ? w : Real(0);
+                      }
                     }
                   }
                 }
               }
               bax = lane_sum(sx), bay = lane_sum(sy), baz = lane_sum(sz);
+              blap = lane_sum(sl);
             }
+            (void)blap;
             Real axi = 0, ayi = 0, azi = 0;
             if constexpr (kPressure) {
               // The wall term carries the same factor as the fluid pair term of the form. The
@@ -1328,6 +1355,10 @@ private:
             if constexpr (kArtificial) {
               axi -= m * aax, ayi -= m * aay, azi -= m * aaz;
             }
+            if constexpr (kFriction) {
+              const Real f = mu_wall * inv_rho0 * inv_rhoi * blap;
+              axi -= f * vxi, ayi -= f * vyi, azi -= f * vzi;
+            }
             if constexpr (kViscosity) {
               // a = f / rho_i, f = mu sum_j m_j/rho_j (v_j - v_i) L_ij.
               const Real f = mu * m * inv_rhoi;
@@ -1344,6 +1375,7 @@ private:
     if (kViscosity) counters_.evaluations[effect_index(Effect::viscosity)] += fluid;
     if (kArtificial) counters_.evaluations[effect_index(Effect::artificial_viscosity)] += fluid;
     if (kWalls) counters_.evaluations[effect_index(Effect::walls)] += boundary;
+    if (kFriction) counters_.evaluations[effect_index(Effect::wall_friction)] += boundary;
     if (gravity_on_) counters_.evaluations[effect_index(Effect::gravity)] += n_;
   }
 
@@ -1354,6 +1386,7 @@ private:
   CubicSplineSet<Real> cubic_;
   MullerSet<Real> muller_;
   double H_ = 0, h_ = 0, rho0_ = 0, k_ = 0, gamma_ = 7, mu_ = 0, alpha_ = 0, c_ = 0, mass_ = 0;
+  double mu_wall_ = 0; // wall friction coefficient, Pa s
   bool gamma_int_ = true, gravity_on_ = false;
   unsigned pair_mask_ = 0;
   Real g_[3] = {0, 0, 0};

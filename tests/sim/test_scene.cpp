@@ -183,6 +183,28 @@ TEST(Scene, OpenFacesAreNamedAndValidated) {
       "container.open: expected an array of face names, got a string");
 }
 
+TEST(Scene, WallFrictionNeedsItsEffectTheWallsAndACoefficient) {
+  const std::string box = R"([{"box": {"min": [0, 0, 0], "max": [0.1, 0.1, 0.1]}}])";
+  const std::string with_friction =
+      R"({"rest_density": 1000, "speed_of_sound": 10, "wall_friction": 0.5})";
+  const Scene s =
+      parse_scene(scene_json(R"(["gravity", "pressure", "walls", "wall_friction"])", box,
+                             R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})", with_friction),
+                  "scene.json");
+  EXPECT_TRUE(s.effects.has(Effect::wall_friction));
+  EXPECT_EQ(s.material.wall_friction, 0.5);
+  expect_error(scene_json(R"(["gravity", "pressure", "wall_friction"])", box,
+                          R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})", with_friction),
+               "effects: \"wall_friction\" couples the fluid to the walls: list \"walls\" too");
+  expect_error(scene_json(R"(["gravity", "pressure", "walls"])", box,
+                          R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})", with_friction),
+               "material.wall_friction: is set but the effect \"wall_friction\" is not listed");
+  expect_error(scene_json(R"(["gravity", "pressure", "walls", "wall_friction"])", box,
+                          R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})",
+                          R"({"rest_density": 1000, "speed_of_sound": 10})"),
+               "material.wall_friction: the effect \"wall_friction\" is listed");
+}
+
 TEST(Scene, ShippedScenesAreValid) {
   const std::filesystem::path dir = std::filesystem::path(TAIT_SOURCE_DIR) / "data" / "scenes";
   int count = 0;

@@ -476,3 +476,54 @@ TEST(Solver, PressureForcesCreateNoEnergyInADamBreak) {
   largest_energy_gain("muller", "density_weighted");
   largest_energy_gain("muller", "average");
 }
+
+namespace {
+// A slab of water 8 cm deep sliding along the floor of a long tank at 1 m/s, without fluid
+// viscosity (so only the walls can slow it), for 0.2 s: the x-momentum left, as a fraction.
+struct Slide {
+  double momentum_left = 0;
+  std::uint64_t friction_evaluations = 0;
+  double energy_gain = 0; // largest K + PE above the start, J
+};
+Slide slide(double wall_friction) {
+  const bool on = wall_friction > 0;
+  char material[160];
+  std::snprintf(material, sizeof material, R"({"rest_density": 1000, "speed_of_sound": 20%s})",
+                on ? (", \"wall_friction\": " + std::to_string(wall_friction)).c_str() : "");
+  const Scene scene =
+      make_scene(on ? R"(["gravity", "pressure", "walls", "wall_friction"])"
+                    : R"(["gravity", "pressure", "walls"])",
+                 R"([{"box": {"min": [0, 0, 0], "max": [0.3, 0.08, 0.2]}, "velocity": [1, 0, 0]}])",
+                 R"({"min": [0, 0, 0], "max": [1.2, 0.2, 0.2]})", material);
+  Solver solver(scene);
+  const StateStats s0 = solver.stats();
+  Slide out;
+  out.energy_gain = -1e300;
+  for (int k = 1; k <= 10; ++k) {
+    solver.advance_to(0.02 * k);
+    const StateStats s = solver.stats();
+    out.energy_gain = std::max(out.energy_gain, s.kinetic_energy + s.potential_energy -
+                                                    s0.kinetic_energy - s0.potential_energy);
+  }
+  out.momentum_left = solver.stats().momentum[0] / s0.momentum[0];
+  out.friction_evaluations = solver.counters().evaluations[effect_index(Effect::wall_friction)];
+  std::printf("[ friction ] mu_wall %g Pa s: x-momentum left after 0.2 s %.4f, largest energy "
+              "gain %.3g J\n",
+              wall_friction, out.momentum_left, out.energy_gain);
+  return out;
+}
+} // namespace
+
+TEST(Solver, WallFrictionSlowsFluidSlidingAlongAWallAndCostsNothingWhenAbsent) {
+  const Slide free = slide(0), light = slide(0.5), heavy = slide(5);
+  // Without friction (and without fluid viscosity) the walls push only along their normals, so
+  // the slab keeps its x-momentum until it reaches the far wall (0.9 m away at 1 m/s).
+  EXPECT_GT(free.momentum_left, 0.99);
+  EXPECT_EQ(free.friction_evaluations, 0u);
+  // Friction removes momentum, more with a larger coefficient, and never adds energy.
+  EXPECT_LT(light.momentum_left, free.momentum_left);
+  EXPECT_LT(heavy.momentum_left, light.momentum_left);
+  EXPECT_GT(heavy.friction_evaluations, 0u);
+  EXPECT_LE(light.energy_gain, 0.0);
+  EXPECT_LE(heavy.energy_gain, 0.0);
+}

@@ -18,6 +18,9 @@ enum class Effect : unsigned {
   viscosity = 1u << 2,            ///< mu laplacian(v), (v_j - v_i) form
   artificial_viscosity = 1u << 3, ///< Monaghan (1992) artificial viscosity
   walls = 1u << 4,                ///< container box as Akinci (2012) boundary particles
+  /// Viscous coupling of the fluid to the boundary particles (walls and colliders) with the
+  /// coefficient material.wall_friction: needs "walls".
+  wall_friction = 1u << 5,
 };
 
 /// A set of effects (bit mask of Effect).
@@ -74,6 +77,9 @@ struct Material {
   std::string stiffness_source;        ///< "stiffness", "speed_of_sound" or "density_error"
   bool clamp_negative_pressure = true; ///< p = max(p, 0): no tensile pull at the free surface
   double artificial_viscosity = 0.0;   ///< Monaghan alpha (dimensionless), when that effect is on
+  /// Dynamic viscosity of the fluid-wall coupling, Pa s, when the effect wall_friction is on
+  /// (the fluid's own viscosity makes the walls about as sticky as the fluid is viscous).
+  double wall_friction = 0.0;
   /// Expected largest speed, m/s, used only with density_error (eta): c_s = v_max / sqrt(eta).
   double max_speed = 0.0;
 };

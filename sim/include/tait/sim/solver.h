@@ -17,7 +17,7 @@
 namespace tait::sim {
 
 /// Number of effects (the size of per-effect counter arrays, indexed by effect_index()).
-inline constexpr std::size_t kEffectCount = 5;
+inline constexpr std::size_t kEffectCount = 6;
 /// Bit position of an effect, 0..kEffectCount-1, in the order of all_effects().
 std::size_t effect_index(Effect e);
 

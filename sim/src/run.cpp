@@ -63,6 +63,7 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
     record.stats = solver.stats();
     record.wall_clamps = solver.counters().wall_clamps;
     record.removed = solver.counters().removed;
+    record.emitted = solver.counters().emitted;
     record.wall_seconds = seconds_since(frame_start);
     solver.fill_frame(frame, f);
     if (settings.on_frame) settings.on_frame(frame, record);
@@ -94,6 +95,7 @@ nlohmann::json frame_record_json(const FrameRecord& r) {
   f["escaped"] = r.stats.escaped;
   f["particles"] = r.stats.particles;
   f["removed"] = r.removed;
+  f["emitted"] = r.emitted;
   f["wall_clamps"] = r.wall_clamps;
   f["wall_seconds"] = r.wall_seconds;
   return f;
@@ -119,6 +121,7 @@ FrameRecord frame_record_from_json(const nlohmann::json& f) {
   r.stats.escaped = f.at("escaped").get<std::size_t>();
   r.stats.particles = f.at("particles").get<std::size_t>();
   r.removed = f.at("removed").get<std::uint64_t>();
+  r.emitted = f.at("emitted").get<std::uint64_t>();
   r.wall_clamps = f.at("wall_clamps").get<std::uint64_t>();
   r.wall_seconds = f.at("wall_seconds").get<double>();
   return r;
@@ -189,6 +192,7 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
     if (scene.open_faces[f]) open.push_back(face_name(f));
   doc["open_faces"] = open;
   doc["particles_removed"] = result.counters.removed;
+  doc["particles_emitted"] = result.counters.emitted;
   doc["fluid_particles_at_end"] =
       result.frames.empty() ? result.fluid_particles : result.frames.back().stats.particles;
   doc["threads"] = threads;
@@ -209,6 +213,7 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
   counters["density_pairs"] = result.counters.density_pairs;
   counters["wall_clamps"] = result.counters.wall_clamps;
   counters["particles_removed"] = result.counters.removed;
+  counters["particles_emitted"] = result.counters.emitted;
   counters["relaxation_steps"] = result.counters.relaxation_steps;
   json evaluations = json::object();
   for (Effect e : all_effects())

@@ -291,6 +291,23 @@ const char* face_name(int face) {
   return face >= 0 && face < kFaceCount ? names[face] : "?";
 }
 
+std::vector<std::array<double, 2>> nozzle_lattice(const Emitter& e, double s) {
+  const double half_u = e.shape == Emitter::Shape::circle ? e.radius : 0.5 * e.width;
+  const double half_v = e.shape == Emitter::Shape::circle ? e.radius : 0.5 * e.height;
+  // The 1e-9 spacing tolerance keeps a size that is a whole number of spacings whole.
+  const int nu = static_cast<int>(std::floor(2 * half_u / s + 1e-9));
+  const int nv = static_cast<int>(std::floor(2 * half_v / s + 1e-9));
+  std::vector<std::array<double, 2>> points;
+  for (int j = 0; j <= nv; ++j)
+    for (int i = 0; i <= nu; ++i) {
+      const double a = (i - 0.5 * nu) * s, b = (j - 0.5 * nv) * s;
+      if (e.shape == Emitter::Shape::circle && a * a + b * b > e.radius * e.radius * (1 + 1e-9))
+        continue;
+      points.push_back({a, b});
+    }
+  return points;
+}
+
 int TimeSettings::frame_count() const {
   return static_cast<int>(std::llround(duration * fps)) + 1;
 }
@@ -344,8 +361,8 @@ Scene parse_scene(const std::string& text, const std::string& file) {
   s.hash = fnv1a_hex(text);
   const ObjectReader top(root, "", file,
                          {"name", "description", "container", "particle_spacing", "fluid",
-                          "colliders", "material", "gravity", "effects", "time", "solver",
-                          "reconstruction"});
+                          "colliders", "emitters", "material", "gravity", "effects", "time",
+                          "solver", "reconstruction"});
   s.name = top.string("name", "", true);
   require(!s.name.empty(), file, "name", "must not be empty");
   s.description = top.string("description", "");
@@ -495,6 +512,67 @@ Scene parse_scene(const std::string& text, const std::string& file) {
     }
   }
 
+  if (top.has("emitters")) {
+    const json& emitters = top.at("emitters");
+    require(emitters.is_array(), file, "emitters",
+            "expected an array of emitters, got " + type_name(emitters));
+    const double dx = s.particle_spacing;
+    for (std::size_t i = 0; i < emitters.size(); ++i) {
+      const std::string path = "emitters[" + std::to_string(i) + "]";
+      const ObjectReader e(emitters[i], path, file,
+                           {"shape", "center", "radius", "width", "height", "velocity", "start",
+                            "end", "max_particles"});
+      Emitter em;
+      em.shape = e.string("shape", "", true, {"circle", "rectangle"}) == "circle"
+                     ? Emitter::Shape::circle
+                     : Emitter::Shape::rectangle;
+      em.center = e.vec3("center", {}, true);
+      em.velocity = e.vec3("velocity", {}, true);
+      const double speed =
+          std::sqrt(em.velocity[0] * em.velocity[0] + em.velocity[1] * em.velocity[1] +
+                    em.velocity[2] * em.velocity[2]);
+      require(speed > 0, file, path + ".velocity",
+              "must not be zero (it points out of the nozzle)");
+      double reach = 0; // largest distance of the opening from its centre, m
+      if (em.shape == Emitter::Shape::circle) {
+        require(!e.has("width") && !e.has("height"), file, path,
+                "a circle takes \"radius\", not width or height");
+        em.radius = e.number("radius", 0.0, true);
+        require(em.radius >= 0.5 * dx, file, path + ".radius",
+                "must be at least half a particle spacing (m), got " + format_number(em.radius));
+        reach = em.radius;
+      } else {
+        require(!e.has("radius"), file, path, "a rectangle takes width and height, not radius");
+        em.width = e.number("width", 0.0, true);
+        em.height = e.number("height", 0.0, true);
+        require(em.width >= dx, file, path + ".width", "must be at least one particle spacing (m)");
+        require(em.height >= dx, file, path + ".height",
+                "must be at least one particle spacing (m)");
+        reach = 0.5 * std::sqrt(em.width * em.width + em.height * em.height);
+      }
+      for (int a = 0; a < 3; ++a)
+        require(em.center[a] - reach >= s.container_min[a] &&
+                    em.center[a] + reach <= s.container_max[a],
+                file, path + ".center",
+                "the nozzle " + format_vec(em.center) + " (reach " + format_number(reach) +
+                    " m) is not inside the container");
+      em.start = e.number("start", 0.0);
+      require(em.start >= 0, file, path + ".start", "must not be negative (s)");
+      em.end = e.number("end", 0.0, true);
+      require(em.end > em.start, file, path + ".end", "must be after start (s)");
+      // Default cap: what the nozzle emits over its whole time (its lattice per layer, one
+      // layer per dx travelled and one at the start), so a scene that does not care gets no
+      // cut-off.
+      const double layers = std::ceil(speed * (em.end - em.start) / dx) + 1;
+      const double emitted = double(nozzle_lattice(em, dx).size()) * layers;
+      const double cap = e.number("max_particles", emitted);
+      require(cap >= 1 && cap == std::floor(cap) && cap <= kMaxParticles, file,
+              path + ".max_particles", "must be a whole number of particles, at least 1");
+      em.max_particles = static_cast<std::size_t>(cap);
+      s.emitters.push_back(em);
+    }
+  }
+
   {
     const ObjectReader m =
         top.object("material", {"rest_density", "viscosity", "exponent", "stiffness",
@@ -561,6 +639,13 @@ Scene parse_scene(const std::string& text, const std::string& file) {
             std::max(top_y, b.shape == FluidBlock::Shape::box ? b.max[1] : b.center[1] + b.radius);
         v0 = std::max(v0, std::sqrt(b.velocity[0] * b.velocity[0] + b.velocity[1] * b.velocity[1] +
                                     b.velocity[2] * b.velocity[2]));
+      }
+      // Emitted fluid: its nozzle height and its speed count as a block's.
+      for (const Emitter& em : s.emitters) {
+        top_y = std::max(top_y, em.center[1]);
+        v0 = std::max(v0,
+                      std::sqrt(em.velocity[0] * em.velocity[0] + em.velocity[1] * em.velocity[1] +
+                                em.velocity[2] * em.velocity[2]));
       }
       const double g = std::sqrt(s.gravity[0] * s.gravity[0] + s.gravity[1] * s.gravity[1] +
                                  s.gravity[2] * s.gravity[2]);
@@ -631,7 +716,9 @@ Scene parse_scene(const std::string& text, const std::string& file) {
   // with walls, one layer of boundary particles on the container faces (area / dx^2).
   {
     const double dx = s.particle_spacing;
-    const double fluid = fluid_volume / (dx * dx * dx);
+    double fluid = fluid_volume / (dx * dx * dx);
+    for (const Emitter& em : s.emitters)
+      fluid += double(em.max_particles);
     double boundary = 0;
     if (s.effects.has(Effect::walls)) {
       double n[3];

@@ -136,6 +136,9 @@ inline constexpr double kRelaxTarget = 1.01;
 // Most pseudo-steps it may take: at the force limit a step moves the most compressed particle
 // by 0.03 h, so 2000 steps can carry it some 30 spacings, far more than any overlap needs.
 inline constexpr std::uint64_t kMaxRelaxSteps = 2000;
+// Emitters: a nozzle point is skipped while a particle is closer than this, in spacings (a
+// lattice neighbour is 1 spacing away; half of that would start a pair at ~1.5x rest density).
+inline constexpr double kEmitClearance = 0.5;
 // Fixed block size of the deterministic reductions (the split tree depends only on n).
 inline constexpr std::size_t kReduceGrain = 2048;
 // Grid cells allowed per particle before cells grow beyond the support radius: the cell tables
@@ -436,8 +439,9 @@ public:
     h.time = time_, h.v2max = v2max_, h.a2max = a2max_;
     h.steps = steps_;
     h.counters = counters_;
-    const std::size_t total =
-        sizeof h + scene_.hash.size() + n_ * (9 * sizeof(Real) + sizeof(std::int32_t));
+    const std::size_t total = sizeof h + scene_.hash.size() +
+                              n_ * (9 * sizeof(Real) + sizeof(std::int32_t)) +
+                              nozzle_state_.size() * sizeof(NozzleState);
     std::vector<char> out(total);
     char* p = out.data();
     std::memcpy(p, &h, sizeof h);
@@ -449,6 +453,9 @@ public:
       p += n_ * sizeof(Real);
     }
     std::memcpy(p, id_.data(), n_ * sizeof(std::int32_t));
+    p += n_ * sizeof(std::int32_t);
+    if (!nozzle_state_.empty())
+      std::memcpy(p, nozzle_state_.data(), nozzle_state_.size() * sizeof(NozzleState));
     return out;
   }
 
@@ -461,26 +468,30 @@ public:
       throw InputError("checkpoint: not a tait checkpoint (magic)");
     if (h.real_bytes != sizeof(Real))
       throw InputError("checkpoint: written in another precision than solver.precision");
-    // The ids of a checkpoint run below the count the scene samples; fewer particles than that
-    // are present after some left through an open face.
-    if (h.id_limit != id_limit_ || h.particles > h.id_limit || h.particles > x_.size())
+    // The ids of a checkpoint run below the count the scene samples plus what its emitters
+    // added (at most their caps); fewer particles than that are present after some left
+    // through an open face.
+    if (h.id_limit < sampled_ || h.id_limit > x_.size() || h.particles > h.id_limit)
       throw InputError("checkpoint: holds " + std::to_string(h.particles) + " of " +
                        std::to_string(h.id_limit) + " particles, the scene samples " +
-                       std::to_string(id_limit_));
+                       std::to_string(sampled_) + " and may emit up to " +
+                       std::to_string(x_.size() - sampled_));
     const std::size_t count = static_cast<std::size_t>(h.particles);
-    const std::size_t need =
-        sizeof h + h.scene_hash_length + count * (9 * sizeof(Real) + sizeof(std::int32_t));
+    const std::size_t limit = static_cast<std::size_t>(h.id_limit);
+    const std::size_t need = sizeof h + h.scene_hash_length +
+                             count * (9 * sizeof(Real) + sizeof(std::int32_t)) +
+                             nozzle_state_.size() * sizeof(NozzleState);
     if (bytes.size() != need) throw InputError("checkpoint: wrong size (damaged)");
     const std::string hash(bytes.data() + sizeof h, h.scene_hash_length);
     if (hash != scene_.hash) throw InputError("checkpoint: written for another scene (scene hash)");
     const char* p = bytes.data() + sizeof h + h.scene_hash_length;
     // Ids first, checked before anything is changed: each below id_limit and present once.
     const char* ids = p + 9 * count * sizeof(Real);
-    std::vector<char> seen(id_limit_, 0);
+    std::vector<char> seen(limit, 0);
     for (std::size_t i = 0; i < count; ++i) {
       std::int32_t id;
       std::memcpy(&id, ids + i * sizeof id, sizeof id);
-      if (id < 0 || static_cast<std::size_t>(id) >= id_limit_ || seen[id])
+      if (id < 0 || static_cast<std::size_t>(id) >= limit || seen[id])
         throw InputError("checkpoint: particle id out of range or repeated (damaged)");
       seen[id] = 1;
     }
@@ -490,6 +501,10 @@ public:
       p += n_ * sizeof(Real);
     }
     std::memcpy(id_.data(), p, n_ * sizeof(std::int32_t));
+    p += n_ * sizeof(std::int32_t);
+    if (!nozzle_state_.empty())
+      std::memcpy(nozzle_state_.data(), p, nozzle_state_.size() * sizeof(NozzleState));
+    id_limit_ = limit;
     time_ = h.time, v2max_ = h.v2max, a2max_ = h.a2max;
     steps_ = h.steps;
     counters_ = h.counters;
@@ -572,14 +587,19 @@ private:
 
   void load_fluid(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities) {
     n_ = positions.size();
+    // Room for every particle the emitters may add (their caps), allocated once up front.
+    std::size_t capacity = n_;
+    for (const Emitter& e : scene_.emitters)
+      capacity += e.max_particles;
     unsigned stagger = 0;
     for (Column<Real>* c :
          {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &rho_, &pterm_, &inv_rho_, &scratch_})
-      c->allocate(n_, stagger++);
-    id_.allocate(n_, stagger++);
-    iscratch_.allocate(n_, stagger++);
-    keys_.allocate(n_, stagger++);
-    order_.allocate(n_, stagger++);
+      c->allocate(capacity, stagger++);
+    id_.allocate(capacity, stagger++);
+    iscratch_.allocate(capacity, stagger++);
+    keys_.allocate(capacity, stagger++);
+    order_.allocate(capacity, stagger++);
+    setup_emitters();
     for (std::size_t i = 0; i < n_; ++i) {
       x_[i] = Real(positions[i][0]);
       y_[i] = Real(positions[i][1]);
@@ -591,8 +611,9 @@ private:
       id_[i] = static_cast<std::int32_t>(i);
     }
     id_limit_ = n_;
+    sampled_ = n_;
     grid_ = NeighbourGrid<Real>(grid_lower(), grid_upper(), Real(H_),
-                                std::max(kMinCells, kCellsPerParticle * n_));
+                                std::max(kMinCells, kCellsPerParticle * capacity));
     sort_particles();
     if (separate_coincident()) sort_particles();
     evaluate_forces();
@@ -642,11 +663,13 @@ private:
       v2max_ = 0;
     };
     std::uint64_t taken = 0;
+    relaxing_ = true; // no emission in pseudo-steps
     for (; taken < kMaxRelaxSteps && largest_density_ratio() > kRelaxTarget; ++taken) {
       zero_velocities();
       StepLimit limit;
       do_step(choose_dt(limit));
     }
+    relaxing_ = false;
     zero_velocities();
     counters_ = saved;
     counters_.relaxation_steps = taken;
@@ -703,7 +726,9 @@ private:
     auto consider = [&](double candidate, StepLimit why) {
       if (candidate < dt) dt = candidate, limit = why;
     };
-    const double vmax = std::sqrt(v2max_), amax = std::sqrt(a2max_);
+    // Emitters count with their speed from the start: the particles a step emits are not in
+    // v2max_ yet when the step is chosen.
+    const double vmax = std::max(std::sqrt(v2max_), emitter_speed_), amax = std::sqrt(a2max_);
     // CFL condition (Monaghan 1992 eq. 4.12 / Becker & Teschner 2007 eq. 8):
     // dt <= lambda h / (c_s + v_max); with artificial viscosity, Monaghan 1992's
     // dt <= lambda h / (c_s (1 + 0.6 alpha)) (beta = 0).
@@ -761,6 +786,7 @@ private:
                       });
     counters_.wall_clamps += clamps.load();
     if (!solids_.empty()) counters_.wall_clamps += guard_solids();
+    if (!nozzles_.empty() && !relaxing_) emit(dt_double);
     if (open) remove_departed();
     sort_particles();
     evaluate_forces();
@@ -896,6 +922,114 @@ private:
           if (local) clamps += local;
         });
     return clamps.load();
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Emitters: each nozzle's opening holds a lattice of points at the particle spacing in its
+  // plane (circle: the points within the radius; rectangle: width x height, centred). A layer
+  // is emitted at the nozzle each time the fluid leaving it has travelled one spacing
+  // (speed x emitting time), so the jet is a lattice at the spacing too; a layer is placed
+  // ahead of the opening by the part of a spacing it has already travelled. A point is
+  // skipped while fluid closer than kEmitClearance spacings blocks it (a nozzle into a full
+  // tank adds nothing instead of stacking particles), and nothing is emitted past the cap.
+  struct Nozzle {
+    std::vector<Vec3> points; // local coordinates of the opening's lattice
+    Vec3 normal{};            // unit, along the velocity
+    Vec3 velocity{};          // m/s
+    double speed = 0, start = 0, end = 0;
+    std::size_t cap = 0;
+  };
+  struct NozzleState {
+    std::uint64_t emitted = 0;
+    double travelled = 0; // m since the last layer (starts at one spacing: a layer at start)
+  };
+
+  void setup_emitters() {
+    nozzles_.clear();
+    nozzle_state_.clear();
+    emitter_speed_ = 0;
+    const double s = scene_.particle_spacing;
+    for (const Emitter& e : scene_.emitters) {
+      Nozzle z;
+      z.velocity = e.velocity;
+      z.speed = std::sqrt(e.velocity[0] * e.velocity[0] + e.velocity[1] * e.velocity[1] +
+                          e.velocity[2] * e.velocity[2]);
+      for (int a = 0; a < 3; ++a)
+        z.normal[a] = e.velocity[a] / z.speed;
+      // In-plane axes: u = normalize(ref x n) with ref = +y unless n is nearly vertical (then
+      // +x), v = n x u. Documented in docs/scene-format.md (emitters).
+      const Vec3 ref = std::abs(z.normal[1]) < 0.9 ? Vec3{0, 1, 0} : Vec3{1, 0, 0};
+      Vec3 u{ref[1] * z.normal[2] - ref[2] * z.normal[1],
+             ref[2] * z.normal[0] - ref[0] * z.normal[2],
+             ref[0] * z.normal[1] - ref[1] * z.normal[0]};
+      const double lu = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+      for (double& c : u)
+        c /= lu;
+      const Vec3 v{z.normal[1] * u[2] - z.normal[2] * u[1], z.normal[2] * u[0] - z.normal[0] * u[2],
+                   z.normal[0] * u[1] - z.normal[1] * u[0]};
+      for (const auto& [a, b] : nozzle_lattice(e, s)) {
+        Vec3 p;
+        for (int c = 0; c < 3; ++c)
+          p[c] = e.center[c] - origin_[c] + a * u[c] + b * v[c];
+        z.points.push_back(p);
+      }
+      z.start = e.start;
+      z.end = e.end;
+      z.cap = e.max_particles;
+      emitter_speed_ = std::max(emitter_speed_, z.speed);
+      nozzles_.push_back(std::move(z));
+      nozzle_state_.push_back({0, s});
+    }
+  }
+
+  // True when no particle of the last sort lies within kEmitClearance spacings of p (the grid
+  // is the one of the step's start; positions moved by less than a CFL fraction of h since).
+  bool clear_at(const Vec3& p, std::size_t sorted) const {
+    const Real radius = Real(H_);
+    const double limit = kEmitClearance * scene_.particle_spacing;
+    typename NeighbourGrid<Real>::CandidateRows rows;
+    grid_.candidate_rows(Real(p[0]), Real(p[1]), Real(p[2]), radius, rows);
+    for (int k = 0; k < rows.count; ++k)
+      for (std::uint32_t j = rows.begin[k]; j < rows.end[k] && j < sorted; ++j) {
+        const double dx = double(x_[j]) - p[0], dy = double(y_[j]) - p[1],
+                     dz = double(z_[j]) - p[2];
+        if (dx * dx + dy * dy + dz * dz < limit * limit) return false;
+      }
+    return true;
+  }
+
+  // Appends the particles the nozzles emit during the step [time_, time_ + dt] (serial and in a
+  // fixed order: nozzle, layer, point; ids continue from id_limit_).
+  void emit(double dt) {
+    const double s = scene_.particle_spacing;
+    const std::size_t sorted = n_; // particles the grid indexes
+    for (std::size_t k = 0; k < nozzles_.size(); ++k) {
+      const Nozzle& z = nozzles_[k];
+      NozzleState& st = nozzle_state_[k];
+      const double from = std::max(time_, z.start), to = std::min(time_ + dt, z.end);
+      if (!(to > from) || st.emitted >= z.cap) continue;
+      // A layer is due when a spacing has been travelled; the first at the start time.
+      st.travelled += z.speed * (to - from);
+      while (st.travelled >= s && st.emitted < z.cap) {
+        st.travelled -= s;
+        const double ahead = st.travelled; // the layer has moved this far out already
+        for (const Vec3& q : z.points) {
+          if (st.emitted >= z.cap || n_ >= x_.size()) break;
+          const Vec3 p{q[0] + ahead * z.normal[0], q[1] + ahead * z.normal[1],
+                       q[2] + ahead * z.normal[2]};
+          if (!clear_at(p, sorted)) continue;
+          x_[n_] = Real(p[0]), y_[n_] = Real(p[1]), z_[n_] = Real(p[2]);
+          vx_[n_] = Real(z.velocity[0]), vy_[n_] = Real(z.velocity[1]),
+          vz_[n_] = Real(z.velocity[2]);
+          ax_[n_] = ay_[n_] = az_[n_] = Real(0);
+          iscratch_[n_] = 0; // not marked for removal
+          id_[n_] = static_cast<std::int32_t>(id_limit_++);
+          ++n_;
+          ++st.emitted;
+          ++counters_.emitted;
+        }
+      }
+    }
   }
 
   // Drops the particles walls_and_openings() marked, keeping the order of the rest (a serial
@@ -1396,6 +1530,11 @@ private:
   std::size_t id_limit_ = 0;
   std::vector<SolidGuard> solids_;          // mesh colliders' guards
   std::vector<std::string> setup_warnings_; // from sampling the scene
+  std::size_t sampled_ = 0;                 // particles the scene sampled (ids below this)
+  std::vector<Nozzle> nozzles_;             // emitters
+  std::vector<NozzleState> nozzle_state_;   // what each has emitted (checkpointed)
+  double emitter_speed_ = 0;                // fastest nozzle, m/s
+  bool relaxing_ = false;                   // in relax_overlaps' pseudo-steps
   unsigned open_mask_ = 0;                  // bit 2 axis + side per open face (container.open)
   bool any_open_ = false;
   Column<Real> x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, rho_, pterm_, inv_rho_, scratch_;

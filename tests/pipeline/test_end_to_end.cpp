@@ -235,5 +235,65 @@ TEST_F(EndToEnd, RunSimulatesAndReconstructsAsTheSceneSays) {
     EXPECT_EQ(test::slurp(path), test::slurp(out + "/cache/" + cache::frame_file_name(index)));
 }
 
+// Particle counts that change per frame: an emitter adds fluid (fresh ids) while an open face
+// removes what leaves. The caches must carry it, a killed run must resume to the same bytes
+// (the emitters' state is in the checkpoint), and reconstruction must mesh every frame.
+constexpr const char* kChangingScene = R"({
+  "name": "jet_through_opening",
+  "container": {"min": [0, 0, 0], "max": [0.4, 0.3, 0.2], "open": ["x_max"]},
+  "particle_spacing": 0.02,
+  "fluid": [{"box": {"min": [0, 0, 0], "max": [0.16, 0.1, 0.2]}}],
+  "emitters": [{"shape": "circle", "center": [0.06, 0.22, 0.1], "radius": 0.03,
+                "velocity": [2, 0, 0], "start": 0, "end": 0.25}],
+  "material": {"rest_density": 1000, "viscosity": 0.01, "density_error": 0.01},
+  "gravity": [0, -9.81, 0],
+  "effects": ["gravity", "pressure", "viscosity", "walls"],
+  "time": {"duration": 0.4, "fps": 20},
+  "reconstruction": {"kernel": "iso", "voxel_size": 0.75, "format": "ply"}
+})";
+
+TEST_F(EndToEnd, ChangingParticleCountsAreCachedResumedAndMeshed) {
+  const std::string scene = dir_->file("changing.json");
+  write_file_atomically(scene, kChangingScene);
+  const std::string whole = dir_->file("changing_whole"), killed = dir_->file("changing_killed");
+  auto result =
+      run_tait("simulate '" + scene + "' -o '" + whole + "' --quiet", dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  const auto report = read_json(whole + "/cache/run.json");
+  EXPECT_GT(report["particles_emitted"].get<std::uint64_t>(), 0u);
+  EXPECT_GT(report["particles_removed"].get<std::uint64_t>(), 0u);
+  std::set<std::uint64_t> counts;
+  for (const auto& f : report["frames"]) {
+    counts.insert(f["particles"].get<std::uint64_t>());
+    // Conservation of particles: present = sampled + emitted - removed, at every frame.
+    EXPECT_EQ(f["particles"].get<std::uint64_t>(), report["fluid_particles"].get<std::uint64_t>() +
+                                                       f["emitted"].get<std::uint64_t>() -
+                                                       f["removed"].get<std::uint64_t>());
+  }
+  EXPECT_GE(counts.size(), 4u) << "the count should change from frame to frame";
+  // Killed after 4 frames, resumed: the same bytes.
+  result = run_tait("simulate '" + scene + "' -o '" + killed + "' --quiet", dir_->path().string(),
+                    "TAIT_FAULT_KILL_AFTER_FRAMES=4");
+  ASSERT_EQ(result.status, -1) << "the run was not killed: " << result.err;
+  result = run_tait("simulate '" + scene + "' -o '" + killed + "' --resume --quiet",
+                    dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  ASSERT_EQ(files_in(killed + "/cache", ".vdb"), files_in(whole + "/cache", ".vdb"));
+  for (const auto& name : files_in(whole + "/cache", ".vdb"))
+    EXPECT_EQ(test::slurp(whole + "/cache/" + name), test::slurp(killed + "/cache/" + name))
+        << name;
+  // Every frame meshes, with the frame's own particle count.
+  const std::string mesh = dir_->file("changing_mesh");
+  result = run_tait("reconstruct '" + whole + "/cache' -o '" + mesh + "' --quiet",
+                    dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  const auto meshed = read_json(mesh + "/report.json");
+  ASSERT_EQ(meshed["frames"].size(), report["frames"].size());
+  for (std::size_t f = 0; f < report["frames"].size(); ++f) {
+    EXPECT_EQ(meshed["frames"][f]["particles"], report["frames"][f]["particles"]) << f;
+    EXPECT_GT(meshed["frames"][f]["triangles"].get<std::uint64_t>(), 0u) << f;
+  }
+}
+
 } // namespace
 } // namespace tait

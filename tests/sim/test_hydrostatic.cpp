@@ -8,11 +8,11 @@ using namespace tait::sim;
 using namespace tait::sim::testing;
 
 TEST(Hydrostatic, SmallTankSettles) {
-  const Scene scene = make_scene(
-      R"(["gravity", "pressure", "viscosity", "walls"])",
-      R"([{"box": {"min": [0, 0, 0], "max": [0.3, 0.3, 0.3]}}])",
-      R"({"min": [0, 0, 0], "max": [0.3, 0.5, 0.3]})",
-      R"({"rest_density": 1000, "viscosity": 1.0, "speed_of_sound": 25})");
+  const Scene scene =
+      make_scene(R"(["gravity", "pressure", "viscosity", "walls"])",
+                 R"([{"box": {"min": [0, 0, 0], "max": [0.3, 0.3, 0.3]}}])",
+                 R"({"min": [0, 0, 0], "max": [0.3, 0.5, 0.3]})",
+                 R"({"rest_density": 1000, "viscosity": 1.0, "speed_of_sound": 25})");
   const HydrostaticFigures f = measure_hydrostatic(scene, 1.5);
   EXPECT_LT(f.density_error_mean, 0.01);
   // Pressure at the bottom: the hydrostatic profile p(y) of the particles away from all walls

@@ -11,7 +11,7 @@ using namespace tait::sim;
 
 namespace {
 
-constexpr double kH = 0.04;          // support radius, m
+constexpr double kH = 0.04;           // support radius, m
 constexpr int kLatticePerRadius = 60; // fine lattice: dx = H/60
 
 // Riemann sum of f over a cubic lattice with spacing H/n, offset by `shift` cells.
@@ -29,9 +29,9 @@ template <class F> double lattice_sum(F&& f, int n, double shift) {
 }
 
 template <class K> void expect_normalised(const K& kernel, const char* name) {
-  const double integral = lattice_sum(
-      [&](double r2, double r, double, double, double) { return kernel.value(r2, r); },
-      kLatticePerRadius, 0.0);
+  const double integral =
+      lattice_sum([&](double r2, double r, double, double, double) { return kernel.value(r2, r); },
+                  kLatticePerRadius, 0.0);
   EXPECT_NEAR(integral, 1.0, 1e-4) << name;
 }
 
@@ -139,7 +139,8 @@ TEST(Kernels, GradientIsAntisymmetric) {
   const CubicSpline<float> k(0.04f);
   const float xi[3] = {0.1f, 0.2f, 0.3f}, xj[3] = {0.11f, 0.19f, 0.315f};
   float a[3], b[3];
-  for (int d = 0; d < 3; ++d) a[d] = xi[d] - xj[d], b[d] = xj[d] - xi[d];
+  for (int d = 0; d < 3; ++d)
+    a[d] = xi[d] - xj[d], b[d] = xj[d] - xi[d];
   const float r2a = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
   const float r2b = b[0] * b[0] + b[1] * b[1] + b[2] * b[2];
   EXPECT_EQ(r2a, r2b);

@@ -205,6 +205,42 @@ TEST(Scene, WallFrictionNeedsItsEffectTheWallsAndACoefficient) {
                "material.wall_friction: the effect \"wall_friction\" is listed");
 }
 
+TEST(Scene, EmittersAreValidated) {
+  const std::string box = R"([{"box": {"min": [0, 0, 0], "max": [0.1, 0.1, 0.1]}}])";
+  auto with = [&](const std::string& emitter) {
+    return scene_json(kEffects, box, R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})",
+                      R"({"rest_density": 1000, "viscosity": 0.01, "speed_of_sound": 10})",
+                      R"(, "emitters": [)" + emitter + "]");
+  };
+  const Scene s = parse_scene(with(R"({"shape": "rectangle", "center": [0.2, 0.3, 0.2],
+      "width": 0.1, "height": 0.06, "velocity": [0, -1, 0], "start": 0.1, "end": 0.5})"),
+                              "scene.json");
+  ASSERT_EQ(s.emitters.size(), 1u);
+  EXPECT_EQ(s.emitters[0].width, 0.1);
+  // Default cap: the nozzle's 6 x 4 lattice (0.1 x 0.06 m at 0.02 m) per layer, one layer per
+  // spacing over 0.4 s at 1 m/s, plus the one at the start.
+  EXPECT_EQ(nozzle_lattice(s.emitters[0], 0.02).size(), 24u);
+  EXPECT_EQ(s.emitters[0].max_particles, std::size_t(24 * (20 + 1)));
+  expect_error(with(R"({"shape": "square", "center": [0.2, 0.2, 0.2], "width": 0.1,
+      "height": 0.1, "velocity": [1, 0, 0], "end": 1})"),
+               "emitters[0].shape: \"square\" is not one of circle, rectangle");
+  expect_error(with(R"({"shape": "circle", "center": [0.2, 0.2, 0.2], "radius": 0.05,
+      "velocity": [0, 0, 0], "end": 1})"),
+               "emitters[0].velocity: must not be zero");
+  expect_error(with(R"({"shape": "circle", "center": [0.38, 0.2, 0.2], "radius": 0.05,
+      "velocity": [1, 0, 0], "end": 1})"),
+               "emitters[0].center: the nozzle");
+  expect_error(with(R"({"shape": "circle", "center": [0.2, 0.2, 0.2], "radius": 0.05,
+      "velocity": [1, 0, 0], "start": 1, "end": 1})"),
+               "emitters[0].end: must be after start");
+  expect_error(with(R"({"shape": "circle", "center": [0.2, 0.2, 0.2], "radius": 0.05,
+      "width": 0.1, "velocity": [1, 0, 0], "end": 1})"),
+               "emitters[0]: a circle takes \"radius\"");
+  expect_error(with(R"({"shape": "circle", "center": [0.2, 0.2, 0.2], "radius": 0.05,
+      "velocity": [1, 0, 0], "end": 1, "max_particles": 2.5})"),
+               "emitters[0].max_particles: must be a whole number");
+}
+
 TEST(Scene, ShippedScenesAreValid) {
   const std::filesystem::path dir = std::filesystem::path(TAIT_SOURCE_DIR) / "data" / "scenes";
   int count = 0;

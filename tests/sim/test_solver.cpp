@@ -527,3 +527,69 @@ TEST(Solver, WallFrictionSlowsFluidSlidingAlongAWallAndCostsNothingWhenAbsent) {
   EXPECT_LE(light.energy_gain, 0.0);
   EXPECT_LE(heavy.energy_gain, 0.0);
 }
+
+namespace {
+// An emitter in free space: a circular nozzle of radius 3 spacings shooting along +x at 1 m/s
+// from t = 0 to 0.1 s, gravity set to zero and no pressure, so emitted particles fly
+// ballistically and every layer is emitted whole.
+Scene nozzle_scene(const std::string& extra_emitter_keys, const std::string& effects) {
+  return make_scene(
+      effects, R"([{"box": {"min": [0.0, 0.0, 0.0], "max": [0.06, 0.06, 0.06]}}])",
+      R"({"min": [0, 0, 0], "max": [0.6, 0.4, 0.4]})",
+      R"({"rest_density": 1000, "viscosity": 0.01, "speed_of_sound": 20})",
+      R"(, "gravity": [0, 0, 0], "emitters": [{"shape": "circle", "center": [0.1, 0.2, 0.2],
+                          "radius": 0.06, "velocity": [1, 0, 0], "start": 0, "end": 0.1)" +
+          extra_emitter_keys + "}]");
+}
+// Lattice points of the nozzle (spacing 0.02 m in make_scene) within its radius, counted here
+// independently: offsets i s, j s with i, j in -3..3 and (i^2 + j^2) s^2 <= r^2.
+std::size_t nozzle_points() {
+  std::size_t n = 0;
+  for (int i = -3; i <= 3; ++i)
+    for (int j = -3; j <= 3; ++j)
+      n += (i * i + j * j) * 0.02 * 0.02 <= 0.06 * 0.06 + 1e-12;
+  return n;
+}
+} // namespace
+
+TEST(Solver, EmitterAddsWholeLayersAtTheSpacingWithFreshIds) {
+  Solver solver(nozzle_scene("", R"(["gravity"])"));
+  const std::size_t sampled = solver.fluid_count(), layer = nozzle_points();
+  // A layer at t = 0 and one per 0.02 m travelled (every 0.02 s at 1 m/s): 3 layers by 0.05 s.
+  solver.advance_to(0.05);
+  EXPECT_EQ(solver.fluid_count() - sampled, 3 * layer);
+  EXPECT_EQ(solver.counters().emitted, 3 * layer);
+  // Ids: the sampled ones, then fresh ones in emission order, each once.
+  const std::vector<std::int32_t> ids = solver.ids();
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    EXPECT_EQ(ids[k], static_cast<std::int32_t>(k));
+  // The first layer left the nozzle at t = 0 and flew 0.05 m: x = 0.15 m.
+  const std::vector<Vec3> x = solver.positions();
+  for (std::size_t k = sampled; k < sampled + layer; ++k)
+    EXPECT_NEAR(x[k][0], 0.15, 1e-6);
+  // Until the end time (0.1 s): 6 layers (t = 0, 0.02, ..., 0.1); nothing after.
+  solver.advance_to(0.2);
+  EXPECT_EQ(solver.counters().emitted, 6 * layer);
+}
+
+TEST(Solver, EmitterStopsAtItsCap) {
+  Solver solver(nozzle_scene(R"(, "max_particles": 50)", R"(["gravity"])"));
+  solver.advance_to(0.2);
+  EXPECT_EQ(solver.counters().emitted, 50u);
+}
+
+TEST(Solver, CheckpointDuringEmissionContinuesBitIdentically) {
+  const Scene scene = nozzle_scene("", R"(["gravity", "pressure", "viscosity", "walls"])");
+  Solver a(scene);
+  a.advance_to(0.031);
+  const std::vector<char> state = a.checkpoint();
+  a.advance_to(0.09);
+  Solver b(scene);
+  b.restore(state);
+  b.advance_to(0.09);
+  EXPECT_EQ(b.counters().emitted, a.counters().emitted);
+  EXPECT_EQ(b.ids(), a.ids());
+  const std::vector<Vec3> xa = a.positions(), xb = b.positions();
+  ASSERT_EQ(xa.size(), xb.size());
+  EXPECT_EQ(std::memcmp(xa.data(), xb.data(), xa.size() * sizeof(Vec3)), 0);
+}

@@ -25,6 +25,7 @@ struct FrameRecord {
   StateStats stats;
   std::uint64_t wall_clamps = 0;   ///< cumulative
   std::uint64_t removed = 0;       ///< cumulative: left through an open face and removed
+  std::uint64_t emitted = 0;       ///< cumulative: added by the emitters
   std::uint64_t dt_floor_hits = 0; ///< in this frame
   std::string dt_limit;            ///< what limited most of this frame's steps
   double wall_seconds = 0;         ///< s spent simulating this frame (not writing it)

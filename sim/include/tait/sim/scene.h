@@ -123,6 +123,28 @@ struct ColliderSpec {
   double scale = 1.0; ///< uniform, file units -> m
 };
 
+/// An emitter (scene "emitters"): a nozzle that adds fluid particles at its opening, layer by
+/// layer at the particle spacing, moving at `velocity` (the nozzle faces along it), from `start`
+/// to `end`, until `max_particles` were emitted. Emitted particles get fresh ids (after the
+/// sampled ones, in emission order).
+struct Emitter {
+  enum class Shape { rectangle, circle } shape = Shape::circle;
+  Vec3 center{};                 ///< centre of the opening, m
+  Vec3 velocity{};               ///< m/s; its direction is the nozzle's normal (must not be 0)
+  double width = 0;              ///< rectangle: extent along the nozzle's first in-plane axis, m
+  double height = 0;             ///< rectangle: extent along its second in-plane axis, m
+  double radius = 0;             ///< circle, m
+  double start = 0;              ///< s
+  double end = 0;                ///< s (> start)
+  std::size_t max_particles = 0; ///< cap on what this emitter adds
+};
+
+/// The emitter's opening as a lattice at `spacing` (m): offsets (a, b) in m along the nozzle's
+/// two in-plane axes, centred on its centre (a rectangle's (floor(w/dx)+1) x (floor(h/dx)+1)
+/// points; a circle's points of that square lattice within the radius). A layer emits one
+/// particle per point.
+std::vector<std::array<double, 2>> nozzle_lattice(const Emitter& emitter, double spacing);
+
 /// Number of container faces (container.open indexes them as 2 axis + side).
 inline constexpr int kFaceCount = 6;
 /// JSON name of container face 2 axis + side ("x_min", "x_max", "y_min", ...; side 0 = min).
@@ -140,6 +162,7 @@ struct Scene {
   std::array<bool, kFaceCount> open_faces{};
   std::vector<FluidBlock> fluid;
   std::vector<ColliderSpec> colliders; ///< mesh colliders (static solids), in scene order
+  std::vector<Emitter> emitters;       ///< nozzles adding fluid during the run
   double particle_spacing = 0.02;      ///< lattice spacing, m
   Material material;
   Vec3 gravity{0.0, -9.81, 0.0}; ///< m/s^2

@@ -35,6 +35,8 @@ struct WorkCounters {
   /// Pseudo-steps of the start-up relaxation of overlapping particles (0 unless some particle
   /// was handed over above 1.3 rest density; Solver::set_particles, docs/scene-format.md).
   std::uint64_t relaxation_steps = 0;
+  /// Fluid particles added by the scene's emitters (their ids follow the sampled ones).
+  std::uint64_t emitted = 0;
 };
 
 /// What limited the time step.

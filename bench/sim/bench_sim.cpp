@@ -29,9 +29,12 @@ constexpr int kStepsPerIteration = 5;
 // Particle spacings giving about 16k, 64k and 130k fluid particles in the corner column.
 double spacing_for(int size) {
   switch (size) {
-  case 16: return 0.02;
-  case 64: return 0.0126;
-  default: return 0.01;
+  case 16:
+    return 0.02;
+  case 64:
+    return 0.0126;
+  default:
+    return 0.01;
   }
 }
 
@@ -50,7 +53,8 @@ void run(benchmark::State& state, bool viscosity, bool double_precision = false)
   Solver solver(scene_for(size, viscosity, double_precision));
   solver.advance_to(kWarmupSeconds);
   for (auto _ : state) {
-    for (int i = 0; i < kStepsPerIteration; ++i) solver.step(1.0);
+    for (int i = 0; i < kStepsPerIteration; ++i)
+      solver.step(1.0);
   }
   const double n = double(solver.fluid_count());
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * kStepsPerIteration * n));
@@ -60,13 +64,20 @@ void run(benchmark::State& state, bool viscosity, bool double_precision = false)
   state.counters["threads"] = threads;
 }
 
-void BM_CornerDamBreak(benchmark::State& state) { run(state, true); }
-void BM_CornerDamBreakNoViscosity(benchmark::State& state) { run(state, false); }
-void BM_CornerDamBreakDouble(benchmark::State& state) { run(state, true, true); }
+void BM_CornerDamBreak(benchmark::State& state) {
+  run(state, true);
+}
+void BM_CornerDamBreakNoViscosity(benchmark::State& state) {
+  run(state, false);
+}
+void BM_CornerDamBreakDouble(benchmark::State& state) {
+  run(state, true, true);
+}
 
 void sizes(benchmark::internal::Benchmark* b) {
   for (int size : {16, 64, 130})
-    for (int threads : {1, 2}) b->Args({size, threads});
+    for (int threads : {1, 2})
+      b->Args({size, threads});
   b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 }
 
@@ -82,6 +93,102 @@ BENCHMARK(BM_CornerDamBreakNoViscosity)
 // What double precision costs in speed and memory (the accuracy side is in tests/sim).
 BENCHMARK(BM_CornerDamBreakDouble)
     ->Args({130, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(1.0);
+
+// What each effect costs: the same corner dam break at about 64k fluid particles on 2 threads,
+// first with only gravity and pressure, then with each effect added alone (wall friction, a
+// mesh collider and an open face need the walls, so their rows add them to the walls row).
+// The row's label names its effect set; compare items_per_second with the base row.
+enum EffectRow : int {
+  kBase,
+  kViscosity,
+  kArtificialViscosity,
+  kWalls,
+  kWallsFriction,
+  kWallsCollider,
+  kWallsOpenFace,
+  kEmitter,
+  kRowCount
+};
+
+void BM_EffectCost(benchmark::State& state) {
+  const int row = static_cast<int>(state.range(0));
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+  Scene scene = scene_for(64, true, false);
+  scene.effects = EffectSet{};
+  scene.effects.add(Effect::gravity);
+  scene.effects.add(Effect::pressure);
+  scene.material.viscosity = 0;
+  const char* label = "gravity + pressure";
+  switch (row) {
+  case kViscosity:
+    scene.effects.add(Effect::viscosity);
+    scene.material.viscosity = 0.1; // the scene's own
+    label = "+ viscosity";
+    break;
+  case kArtificialViscosity:
+    scene.effects.add(Effect::artificial_viscosity);
+    scene.material.artificial_viscosity = 0.1; // a common alpha
+    label = "+ artificial_viscosity";
+    break;
+  case kWalls:
+    scene.effects.add(Effect::walls);
+    label = "+ walls";
+    break;
+  case kWallsFriction:
+    scene.effects.add(Effect::walls);
+    scene.effects.add(Effect::wall_friction);
+    scene.material.wall_friction = 0.1; // as sticky as the scene's viscosity
+    label = "+ walls + wall_friction";
+    break;
+  case kWallsCollider: {
+    scene.effects.add(Effect::walls);
+    ColliderSpec sphere;
+    sphere.mesh = std::string(TAIT_SOURCE_DIR) + "/data/meshes/sphere.obj";
+    sphere.translation = {0.8, 0.15, 0.8};
+    sphere.scale = 0.15;
+    scene.colliders.push_back(sphere);
+    label = "+ walls + mesh collider (sphere r = 0.15 m)";
+    break;
+  }
+  case kWallsOpenFace:
+    scene.effects.add(Effect::walls);
+    scene.open_faces[1] = true; // x_max
+    label = "+ walls + open face (x_max)";
+    break;
+  case kEmitter: {
+    Emitter e;
+    e.shape = Emitter::Shape::circle;
+    e.center = {0.9, 0.7, 0.9};
+    e.radius = 0.05;
+    e.velocity = {0, -2, 0};
+    e.end = 10;
+    e.max_particles = 100000;
+    scene.emitters.push_back(e);
+    label = "+ emitter (r = 5 cm, 2 m/s)";
+    break;
+  }
+  default:
+    break;
+  }
+  Solver solver(scene);
+  solver.advance_to(kWarmupSeconds);
+  std::uint64_t particle_steps = 0;
+  for (auto _ : state) {
+    for (int i = 0; i < kStepsPerIteration; ++i) {
+      solver.step(1.0);
+      particle_steps += solver.fluid_count();
+    }
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(particle_steps));
+  state.SetLabel(label);
+  state.counters["fluid"] = double(solver.fluid_count());
+  state.counters["boundary"] = double(solver.boundary_count());
+}
+BENCHMARK(BM_EffectCost)
+    ->DenseRange(0, kRowCount - 1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(1.0);

@@ -656,6 +656,8 @@ private:
     const Real g[3] = {g_[0], g_[1], g_[2]};
     g_[0] = g_[1] = g_[2] = Real(0);
     const WorkCounters saved = counters_;
+    const double time = time_;
+    const std::uint64_t steps = steps_;
     auto zero_velocities = [&] {
       std::fill(vx_.data(), vx_.data() + n_, Real(0));
       std::fill(vy_.data(), vy_.data() + n_, Real(0));
@@ -670,11 +672,10 @@ private:
       do_step(choose_dt(limit));
     }
     relaxing_ = false;
-    zero_velocities();
-    counters_ = saved;
-    counters_.relaxation_steps = taken;
-    steps_ = 0;
-    time_ = 0;
+    // A particle the pseudo-steps pushed out through an open face stays removed and counted.
+    const std::uint64_t removed = counters_.removed;
+    steps_ = steps;
+    time_ = time;
     for (std::size_t i = 0; i < n_; ++i) {
       vx_[i] = v0[3 * id_[i]];
       vy_[i] = v0[3 * id_[i] + 1];
@@ -684,6 +685,7 @@ private:
     evaluate_forces();
     counters_ = saved;
     counters_.relaxation_steps = taken;
+    counters_.removed = removed;
     const Extremes e = reduce_extremes();
     v2max_ = e.v2max;
     a2max_ = e.a2max;

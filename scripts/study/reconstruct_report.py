@@ -11,12 +11,16 @@ Run with Debian's python3 (matplotlib, numpy); matplotlib uses the Agg backend (
 import csv
 import math
 import os
+import sys
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
 from matplotlib.ticker import FuncFormatter, LogLocator  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from pareto import pareto_front  # noqa: E402  (the folder's shared helper)
 
 CSV_NAME = "reconstruction_voxel.csv"
 
@@ -117,19 +121,6 @@ def g(v, digits=3):
 
 def method_name(r):
     return f"{METHOD_LABEL.get(r['key'], r['kernel'])} at {g(r['voxel_size'])} dx"
-
-
-def pareto_front(points):
-    """The non-dominated points (no other point is both cheaper and more accurate), by cost.
-
-    points: list of (cost, error, payload). Returns them sorted by cost, each with a strictly
-    lower error than every cheaper one."""
-    front, best = [], math.inf
-    for p in sorted(points, key=lambda p: (p[0], p[1])):
-        if p[1] < best:
-            front.append(p)
-            best = p[1]
-    return front
 
 
 def _tick(v, _pos=None):

@@ -26,6 +26,9 @@ import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
 import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from pareto import pareto_front  # noqa: E402  (the folder's shared helper)
+
 # Figure size (inches) and resolution: 700 x 480 pixels, readable on a page of docs.
 FIGSIZE = (6.4, 4.4)
 DPI = 110
@@ -102,16 +105,6 @@ def loglog_slope(xs, ys):
 
 # ---- Plots --------------------------------------------------------------------------------------
 
-def pareto(points):
-    """The non-dominated points (lower cost and lower error are better), sorted by cost."""
-    front, best = [], math.inf
-    for p in sorted(points, key=lambda p: (p[0], p[1])):
-        if p[1] < best:
-            front.append(p)
-            best = p[1]
-    return front
-
-
 def plain_log_ticks(ax):
     """Tick labels as plain numbers (0.5, 2, 30) on log axes, minor ticks labelled when a decade
     holds too few major ones (narrow error ranges)."""
@@ -147,7 +140,7 @@ def tradeoff_plot(path, series, xlabel, ylabel, title, note=None):
             for k, p in enumerate(failed):  # labels alternate below and above: less overlap
                 ax.annotate(p[2], (p[0], p[1]), textcoords="offset points",
                             xytext=(5, -10 if k % 2 == 0 else 5), fontsize=7, color="tab:red")
-    front = pareto(everything)
+    front = pareto_front(everything)
     if front:
         ax.step([p[0] for p in front], [p[1] for p in front], where="post", color="0.4",
                 linewidth=1, linestyle="--", zorder=1)

@@ -145,22 +145,25 @@ constexpr double kPlacedMeanEnd = 0.01;
 // The relaxation must have run, and stopped well before its step cap (2000).
 constexpr std::uint64_t kPlacedRelaxationStepsMax = 1000;
 
-TEST(HardCases, ParticlesStartingExactlyOnTheWalls) {
-  const Placed p = run_placed(true, "particles on the walls");
+// What both placed cases must do: the 30% band at every frame, the bulk settled at the end, and
+// a start-up relaxation that ran and finished well inside its cap.
+void expect_placed_case_settles(const Placed& p) {
   EXPECT_LT(p.largest, kMaxCompression);
   EXPECT_LT(p.mean_end, kPlacedMeanEnd);
   EXPECT_GT(p.relaxation_steps, 0u);
   EXPECT_LT(p.relaxation_steps, kPlacedRelaxationStepsMax);
 }
 
+TEST(HardCases, ParticlesStartingExactlyOnTheWalls) {
+  const Placed p = run_placed(true, "particles on the walls");
+  expect_placed_case_settles(p);
+}
+
 TEST(HardCases, CoincidentParticlesSeparate) {
   // Twenty coincident particles would start at ~20x rest density and never separate; the
   // solver spreads them at start-up (separate_coincident) and they relax.
   const Placed p = run_placed(false, "coincident particles");
-  EXPECT_LT(p.largest, kMaxCompression);
-  EXPECT_LT(p.mean_end, kPlacedMeanEnd);
-  EXPECT_GT(p.relaxation_steps, 0u);
-  EXPECT_LT(p.relaxation_steps, kPlacedRelaxationStepsMax);
+  expect_placed_case_settles(p);
 }
 
 TEST(HardCases, AParticleAloneInSpace) {

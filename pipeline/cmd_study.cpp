@@ -312,7 +312,7 @@ Command add_study_command(CLI::App& root) {
       "study", "Accuracy-versus-cost study: solver and reconstruction sweeps, one CSV each, "
                "plots and DIR/accuracy.md (docs/accuracy.md)");
   app->add_flag("--quick", options->quick,
-                "the quick subset (coarse resolutions; minutes instead of hours)");
+                "the quick subset (coarse resolutions; about a minute instead of about ten)");
   app->add_option("-o,--output", options->out, "output folder for the CSVs, plots and report")
       ->required();
   app->add_option("--only", options->only,

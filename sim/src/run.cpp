@@ -33,6 +33,7 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
   result.particle_mass = solver.particle_mass();
   result.stiffness = scene.material.stiffness;
   result.speed_of_sound = solver.speed_of_sound();
+  result.surface_tension_sigma = solver.surface_tension_sigma();
   result.memory_bytes = solver.memory_bytes();
   if (settings.on_start) settings.on_start(result);
 
@@ -207,6 +208,7 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
   doc["stiffness"] = result.stiffness;
   doc["stiffness_source"] = scene.material.stiffness_source;
   doc["speed_of_sound"] = result.speed_of_sound;
+  doc["surface_tension_sigma"] = result.surface_tension_sigma;
   doc["memory_bytes"] = result.memory_bytes;
   json counters;
   counters["steps"] = result.counters.steps;

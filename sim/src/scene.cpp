@@ -242,9 +242,9 @@ std::string format_gigabytes(double bytes) {
 } // namespace
 
 const std::vector<Effect>& all_effects() {
-  static const std::vector<Effect> effects = {Effect::gravity,   Effect::pressure,
-                                              Effect::viscosity, Effect::artificial_viscosity,
-                                              Effect::walls,     Effect::wall_friction};
+  static const std::vector<Effect> effects = {
+      Effect::gravity, Effect::pressure,      Effect::viscosity,      Effect::artificial_viscosity,
+      Effect::walls,   Effect::wall_friction, Effect::surface_tension};
   return effects;
 }
 
@@ -262,6 +262,8 @@ const char* effect_name(Effect e) {
     return "walls";
   case Effect::wall_friction:
     return "wall_friction";
+  case Effect::surface_tension:
+    return "surface_tension";
   }
   return "?";
 }
@@ -577,7 +579,7 @@ Scene parse_scene(const std::string& text, const std::string& file) {
     const ObjectReader m =
         top.object("material", {"rest_density", "viscosity", "exponent", "stiffness",
                                 "speed_of_sound", "density_error", "max_speed", "negative_pressure",
-                                "artificial_viscosity", "wall_friction"});
+                                "artificial_viscosity", "wall_friction", "surface_tension"});
     Material& mat = s.material;
     mat.rest_density = m.number("rest_density", mat.rest_density);
     require(mat.rest_density > 0, file, "material.rest_density",
@@ -597,6 +599,21 @@ Scene parse_scene(const std::string& text, const std::string& file) {
     if (s.effects.has(Effect::artificial_viscosity))
       require(mat.artificial_viscosity > 0, file, "material.artificial_viscosity",
               "the effect \"artificial_viscosity\" is listed, so alpha must be positive");
+    if (s.effects.has(Effect::surface_tension)) {
+      require(s.effects.has(Effect::pressure), file, "effects",
+              "\"surface_tension\" acts on a pressure-bound fluid: list \"pressure\" too");
+      const ObjectReader st = m.object("surface_tension", {"model", "coefficient"});
+      mat.surface_tension_model =
+          st.string("model", "akinci", false, {"akinci", "becker_teschner"}) == "akinci"
+              ? SurfaceTensionModel::akinci
+              : SurfaceTensionModel::becker_teschner;
+      mat.surface_tension = st.number("coefficient", 0.0, true);
+      require(mat.surface_tension > 0, file, "material.surface_tension.coefficient",
+              "must be positive");
+    } else {
+      require(!m.has("surface_tension"), file, "material.surface_tension",
+              "is set but the effect \"surface_tension\" is not listed");
+    }
     mat.wall_friction = m.number("wall_friction", 0.0);
     require(mat.wall_friction >= 0, file, "material.wall_friction", "must not be negative (Pa s)");
     if (s.effects.has(Effect::wall_friction)) {
@@ -665,8 +682,9 @@ Scene parse_scene(const std::string& text, const std::string& file) {
   }
 
   if (top.has("time")) {
-    const ObjectReader t = top.object(
-        "time", {"duration", "fps", "cfl", "force_factor", "viscous_factor", "dt_min", "dt_max"});
+    const ObjectReader t =
+        top.object("time", {"duration", "fps", "cfl", "force_factor", "viscous_factor",
+                            "capillary_factor", "dt_min", "dt_max"});
     TimeSettings& ts = s.time;
     ts.duration = t.number("duration", ts.duration);
     require(ts.duration > 0, file, "time.duration", "must be positive (s)");
@@ -684,6 +702,9 @@ Scene parse_scene(const std::string& text, const std::string& file) {
             "must lie in (0, 1]");
     ts.viscous_factor = t.number("viscous_factor", ts.viscous_factor);
     require(ts.viscous_factor > 0 && ts.viscous_factor <= 1, file, "time.viscous_factor",
+            "must lie in (0, 1]");
+    ts.capillary_factor = t.number("capillary_factor", ts.capillary_factor);
+    require(ts.capillary_factor > 0 && ts.capillary_factor <= 1, file, "time.capillary_factor",
             "must lie in (0, 1]");
     ts.dt_min = t.number("dt_min", ts.dt_min);
     require(ts.dt_min > 0, file, "time.dt_min", "must be positive (s)");

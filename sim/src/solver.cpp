@@ -17,6 +17,61 @@ std::size_t effect_index(Effect e) {
   return index;
 }
 
+namespace {
+
+// Calibration of surface_tension_sigma(): the sigma measured with a mode-2 droplet (Rayleigh
+// 1879, omega^2 = 8 sigma / (rho R^3)) over the continuum estimate of the model's pair cohesion,
+// at R = 10 dx, dx = 1 mm, rho0 = 1000 kg/m^3 (SurfaceTension.DropletMode2MatchesRayleigh
+// re-measures them and fails if they drift by more than 15%).
+// Akinci: the curvature term adds about as much again as the cohesion (measured 2.04 at
+// R = 10 dx, 2.08 at R = 8 and at 12.5 dx, with gamma = 1 and a 10% strain). Because the cohesion
+// scales as rho0^2 and the curvature term as rho0, the factor holds for water-like densities.
+constexpr double kAkinciSigmaCalibration = 2.0;
+// Becker & Teschner: the cohesion is the whole model, and it is not calibrated: its droplet
+// does not hold together long enough to oscillate (tests/sim/test_surface_tension_slow.cpp), so
+// the continuum estimate stands. A droplet of R = 10 dx rang through a 0.6 s run at 0.22 times
+// this sigma, so the estimate errs towards a shorter capillary time step.
+constexpr double kBeckerTeschnerSigmaCalibration = 1.0;
+// Midpoint-rule intervals of the sigma integrals over [0, H]: the integrands are piecewise
+// polynomials, so this is exact to ~1e-7.
+constexpr int kSigmaQuadratureIntervals = 4096;
+
+} // namespace
+
+double surface_tension_sigma(const Scene& scene, double particle_mass) {
+  if (!scene.effects.has(Effect::surface_tension) || !(particle_mass > 0)) return 0.0;
+  const Material& mat = scene.material;
+  const double H = scene.support_radius(), rho0 = mat.rest_density;
+  const double n = rho0 / particle_mass; // particles per m^3
+  const double dr = H / kSigmaQuadratureIntervals;
+  // int_0^H f(r) r^4 dr for the pair force magnitude f (attraction positive).
+  double integral = 0;
+  if (mat.surface_tension_model == SurfaceTensionModel::akinci) {
+    // Akinci et al. 2013 eqs. 1-2: f = gamma m^2 C(r).
+    const double c_norm = 32.0 / (kPi<double> * std::pow(H, 9));
+    for (int k = 0; k < kSigmaQuadratureIntervals; ++k) {
+      const double r = (k + 0.5) * dr;
+      const double cubes = std::pow(H - r, 3) * std::pow(r, 3);
+      const double C = c_norm * (2 * r > H ? cubes : 2 * cubes - std::pow(H, 6) / 64);
+      integral += mat.surface_tension * particle_mass * particle_mass * C * std::pow(r, 4) * dr;
+    }
+    integral *= kAkinciSigmaCalibration;
+  } else {
+    // Becker & Teschner 2007 eq. 13 with W taken at no less than the spacing (solver_impl.h):
+    // f = m kappa r W(max(r, dx)).
+    const CubicSplineSet<double> cubic(H);
+    const MullerSet<double> muller(H);
+    for (int k = 0; k < kSigmaQuadratureIntervals; ++k) {
+      const double r = (k + 0.5) * dr, rw = std::max(r, scene.particle_spacing);
+      const double W = scene.solver.kernel == KernelFamily::muller ? muller.density(rw * rw, rw)
+                                                                   : cubic.density(rw * rw, rw);
+      integral += mat.surface_tension * particle_mass * r * W * std::pow(r, 4) * dr;
+    }
+    integral *= kBeckerTeschnerSigmaCalibration;
+  }
+  return kPi<double> / 8.0 * n * n * integral;
+}
+
 const char* step_limit_name(StepLimit limit) {
   switch (limit) {
   case StepLimit::cfl:
@@ -31,6 +86,8 @@ const char* step_limit_name(StepLimit limit) {
     return "frame";
   case StepLimit::floor:
     return "floor";
+  case StepLimit::capillary:
+    return "capillary";
   }
   return "?";
 }
@@ -286,6 +343,10 @@ double Solver::support_radius() const {
 }
 double Solver::speed_of_sound() const {
   return impl_->speed_of_sound();
+}
+
+double Solver::surface_tension_sigma() const {
+  return impl_->surface_tension_sigma();
 }
 const Scene& Solver::scene() const {
   return impl_->scene();

@@ -84,6 +84,7 @@ public:
   virtual double particle_mass() const = 0;
   virtual double support_radius() const = 0;
   virtual double speed_of_sound() const = 0;
+  virtual double surface_tension_sigma() const = 0;
   virtual const Scene& scene() const = 0;
   virtual std::size_t memory_bytes() const = 0;
   virtual std::string kernel_name() const = 0;
@@ -113,7 +114,8 @@ inline constexpr unsigned kViscosityBit = 2u;
 inline constexpr unsigned kArtificialBit = 4u;
 inline constexpr unsigned kWallsBit = 8u;
 inline constexpr unsigned kFrictionBit = 16u;
-inline constexpr unsigned kPairMasks = 32u;
+inline constexpr unsigned kSurfaceBit = 32u;
+inline constexpr unsigned kPairMasks = 64u;
 
 // Particles per TBB task in the particle loops: large enough to amortise scheduling, small
 // enough (~40 tasks at 16k particles) to balance two to a few dozen threads.
@@ -160,6 +162,8 @@ public:
     gamma_int_ = std::abs(gamma_ - std::round(gamma_)) < 1e-12;
     mu_ = m.viscosity;
     mu_wall_ = m.wall_friction;
+    surface_tension_ = m.surface_tension;
+    akinci_ = m.surface_tension_model == SurfaceTensionModel::akinci;
     alpha_ = m.artificial_viscosity;
     c_ = scene_.effects.has(Effect::pressure) ? m.speed_of_sound : 0.0;
     for (int a = 0; a < 3; ++a)
@@ -168,7 +172,8 @@ public:
                  (scene_.effects.has(Effect::viscosity) ? kViscosityBit : 0u) |
                  (scene_.effects.has(Effect::artificial_viscosity) ? kArtificialBit : 0u) |
                  (scene_.effects.has(Effect::walls) ? kWallsBit : 0u) |
-                 (scene_.effects.has(Effect::wall_friction) ? kFrictionBit : 0u);
+                 (scene_.effects.has(Effect::wall_friction) ? kFrictionBit : 0u) |
+                 (scene_.effects.has(Effect::surface_tension) ? kSurfaceBit : 0u);
     gravity_on_ = scene_.effects.has(Effect::gravity);
     for (int f = 0; f < kFaceCount; ++f)
       if (scene_.open_faces[f]) open_mask_ |= 1u << f;
@@ -189,6 +194,7 @@ public:
           sum += density_kernel_value(r2);
         }
     mass_ = rho0_ / sum;
+    sigma_ = tait::sim::surface_tension_sigma(scene_, mass_);
 
     if (scene_.effects.has(Effect::walls)) setup_boundary(state.boundary);
     solids_ = std::move(state.solids);
@@ -253,6 +259,7 @@ public:
   double particle_mass() const override { return mass_; }
   double support_radius() const override { return H_; }
   double speed_of_sound() const override { return c_; }
+  double surface_tension_sigma() const override { return sigma_; }
   const Scene& scene() const override { return scene_; }
   std::string kernel_name() const override {
     return scene_.solver.kernel == KernelFamily::muller ? "muller" : "cubic_spline";
@@ -599,6 +606,11 @@ private:
     iscratch_.allocate(capacity, stagger++);
     keys_.allocate(capacity, stagger++);
     order_.allocate(capacity, stagger++);
+    // Surface tension reads normals in its pair term (zero, and never updated, for the
+    // Becker & Teschner model, which has no curvature term).
+    if (pair_mask_ & kSurfaceBit)
+      for (Column<Real>* c : {&nx_, &ny_, &nz_})
+        c->allocate(capacity, stagger++);
     setup_emitters();
     for (std::size_t i = 0; i < n_; ++i) {
       x_[i] = Real(positions[i][0]);
@@ -744,6 +756,11 @@ private:
     // The wall coupling is the same diffusion with mu_wall: the same limit applies to it.
     if (pair_mask_ & kFrictionBit)
       consider(t.viscous_factor * h_ * h_ * rho0_ / mu_wall_, StepLimit::viscous);
+    // Capillary waves (Brackbill, Kothe & Zemach 1992; Morris 2000):
+    // dt <= 0.25 sqrt(rho0 h^3 / (2 pi sigma)), only with surface tension on.
+    if (sigma_ > 0)
+      consider(t.capillary_factor * std::sqrt(rho0_ * h_ * h_ * h_ / (2.0 * kPi<double> * sigma_)),
+               StepLimit::capillary);
     if (dt < t.dt_min) dt = t.dt_min, limit = StepLimit::floor;
     return dt;
   }
@@ -1188,6 +1205,7 @@ private:
       density_pass<K, true>(kernels);
     else
       density_pass<K, false>(kernels);
+    if ((pair_mask_ & kSurfaceBit) && akinci_) normal_pass(kernels);
     // One dispatch per step to the pair loop compiled for exactly this effect set.
     if (scene_.solver.pressure_form == PressureForm::average)
       (this->*force_table<K, PressureForm::average>()[pair_mask_])(kernels);
@@ -1204,7 +1222,11 @@ private:
     return {{&SolverCore::template force_pass<K, effective_mask(static_cast<unsigned>(M)), F>...}};
   }
   static constexpr unsigned effective_mask(unsigned m) {
-    return (m & kFrictionBit) && !(m & kWallsBit) ? (m & ~kFrictionBit) : m;
+    // Friction needs walls and surface tension needs pressure (the scene parser refuses the
+    // rest), so only the meaningful sets are compiled.
+    if ((m & kFrictionBit) && !(m & kWallsBit)) m &= ~kFrictionBit;
+    if ((m & kSurfaceBit) && !(m & kPressureBit)) m &= ~kSurfaceBit;
+    return m;
   }
   template <class K, PressureForm F>
   static const std::array<ForcePass<K>, kPairMasks>& force_table() {
@@ -1253,6 +1275,44 @@ private:
     for (int l = 0; l < kL; ++l)
       s += acc[l];
     return s;
+  }
+
+  // Akinci et al. 2013 eq. 3: the scaled colour-field normal n_i = H sum_j m_j/rho_j grad W_ij
+  // (nonzero only near the surface), for the curvature term of the surface tension. Lane-blocked
+  // over the candidate rows like the density pass, so it vectorises.
+  template <class K> void normal_pass(const K& kernels) {
+    const Real scale = Real(H_ * mass_), radius = Real(H_);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, kGrain),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        const Real* __restrict X = x_.data();
+                        const Real* __restrict Y = y_.data();
+                        const Real* __restrict Z = z_.data();
+                        const Real* __restrict IR = inv_rho_.data();
+                        const K kern = kernels;
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                          const Real xi = X[i], yi = Y[i], zi = Z[i];
+                          alignas(64) Real sx[kL] = {}, sy[kL] = {}, sz[kL] = {};
+                          typename NeighbourGrid<Real>::CandidateRows rows;
+                          grid_.candidate_rows(xi, yi, zi, radius, rows);
+                          for (int k = 0; k < rows.count; ++k) {
+                            const std::uint32_t b = rows.begin[k], e = rows.end[k];
+                            for (std::uint32_t j0 = b; j0 < e; j0 += kL) {
+                              const int live = static_cast<int>(e - j0);
+#pragma omp simd
+                              for (int l = 0; l < kL; ++l) {
+                                const std::size_t j = std::size_t(j0) + std::size_t(l);
+                                const Real dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
+                                const Real r2 = dx * dx + dy * dy + dz * dz;
+                                const Real g = kern.gradient_factor(r2, std::sqrt(r2)) * IR[j];
+                                const Real t = l < live ? g : Real(0);
+                                sx[l] += t * dx, sy[l] += t * dy, sz[l] += t * dz;
+                              }
+                            }
+                          }
+                          nx_[i] = scale * lane_sum(sx), ny_[i] = scale * lane_sum(sy),
+                          nz_[i] = scale * lane_sum(sz);
+                        }
+                      });
   }
 
   template <class K, bool kWalls> void density_pass(const K& kernels) {
@@ -1336,6 +1396,15 @@ private:
     constexpr bool kArtificial = (M & kArtificialBit) != 0;
     constexpr bool kWalls = (M & kWallsBit) != 0;
     constexpr bool kFriction = kWalls && (M & kFrictionBit) != 0;
+    constexpr bool kSurface = kPressure && (M & kSurfaceBit) != 0;
+    // Surface tension constants (the terms are in the lane loops below).
+    const Real st_coef = Real(surface_tension_), two_rho0 = Real(2 * rho0_);
+    const Real cH = Real(H_), cH6_64 = Real(std::pow(H_, 6) / 64.0);
+    const Real c_norm = Real(32.0 / (kPi<double> * std::pow(H_, 9)));
+    const Real st_spacing = Real(scene_.particle_spacing);
+    const Real r_floor = Real(1e-6 * H_); // the smallest r the Akinci term divides by
+    (void)st_coef, (void)two_rho0, (void)cH, (void)cH6_64, (void)c_norm, (void)st_spacing,
+        (void)r_floor;
     constexpr bool kGradient = kPressure || kArtificial;
     const Real m = Real(mass_), mu = Real(mu_);
     const Real mu_wall = Real(mu_wall_), inv_rho0 = Real(1.0 / rho0_);
@@ -1363,6 +1432,16 @@ private:
           const Real* __restrict BY = by_.data();
           const Real* __restrict BZ = bz_.data();
           const Real* __restrict BPSI = bpsi_.data();
+          const Real* __restrict NX = nx_.data();
+          const Real* __restrict NY = ny_.data();
+          const Real* __restrict NZ = nz_.data();
+          // Lambda-local copies for the surface tension loops: read through the closure, the
+          // compiler must reload them after every store and those loops stay scalar.
+          const K kern = kernels;
+          const Real s_cH = cH, s_cH6_64 = cH6_64, s_c_norm = c_norm, s_two_rho0 = two_rho0;
+          const Real s_spacing = st_spacing, s_r_floor = r_floor;
+          (void)NX, (void)NY, (void)NZ, (void)kern, (void)s_cH, (void)s_cH6_64, (void)s_c_norm,
+              (void)s_two_rho0, (void)s_spacing, (void)s_r_floor;
           std::uint64_t local_fluid = 0, local_boundary = 0;
           for (std::size_t i = r.begin(); i != r.end(); ++i) {
             const Real xi = X[i], yi = Y[i], zi = Z[i];
@@ -1372,6 +1451,11 @@ private:
             alignas(64) Real spx[kL] = {}, spy[kL] = {}, spz[kL] = {};
             alignas(64) Real svx[kL] = {}, svy[kL] = {}, svz[kL] = {};
             alignas(64) Real sax[kL] = {}, say[kL] = {}, saz[kL] = {};
+            alignas(64) Real ssx[kL] = {}, ssy[kL] = {}, ssz[kL] = {};
+            const Real nxi = kSurface && akinci_ ? NX[i] : Real(0);
+            const Real nyi = kSurface && akinci_ ? NY[i] : Real(0);
+            const Real nzi = kSurface && akinci_ ? NZ[i] : Real(0);
+            (void)nxi, (void)nyi, (void)nzi;
             {
               typename NeighbourGrid<Real>::CandidateRows rows;
               grid_.candidate_rows(xi, yi, zi, radius, rows);
@@ -1418,6 +1502,53 @@ private:
                       const Real t = in ? lap : Real(0);
                       svx[l] += (VX[j] - vxi) * t, svy[l] += (VY[j] - vyi) * t,
                           svz[l] += (VZ[j] - vzi) * t;
+                    }
+                  }
+                  if constexpr (kSurface) {
+                    // Surface tension in lane loops of its own (inside the main one, GCC no
+                    // longer if-converts the body and the whole loop runs scalar, 7x slower),
+                    // one per model: the branch is taken once per row block.
+                    if (akinci_) {
+                  // Akinci et al. 2013 eqs. 1, 2, 5, 6: a_i -= gamma sum_j K_ij (m C(r) x_ij/r
+                  // + n_i - n_j), K_ij = 2 rho0/(rho_i + rho_j), C(r) = 32/(pi H^9)
+                  // {(H-r)^3 r^3 for H/2 < r <= H; 2(H-r)^3 r^3 - H^6/64 for 0 < r <= H/2}.
+#pragma omp simd
+                      for (int l = 0; l < kL; ++l) {
+                        const std::size_t j = std::size_t(j0) + std::size_t(l);
+                        const Real dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
+                        const Real r2 = dx * dx + dy * dy + dz * dz;
+                        const Real rr = std::sqrt(r2);
+                        const Real hr = std::max(s_cH - rr, Real(0));
+                        const Real cubes = hr * hr * hr * r2 * rr;
+                        const Real C =
+                            s_c_norm * (Real(2) * rr > s_cH ? cubes : Real(2) * cubes - s_cH6_64);
+                        // At r = 0 (the particle itself, or a coincident one) x_ij = 0, and the
+                        // floor keeps C/r finite, so the term is exactly 0.
+                        const Real inv_r = Real(1) / std::max(rr, s_r_floor);
+                        const bool pair = (l < live) & (rr < s_cH);
+                        const Real k_raw = s_two_rho0 / (rhoi + RHO[j]);
+                        const Real kij = pair ? k_raw : Real(0);
+                        const Real t = kij * m * C * inv_r;
+                        ssx[l] += t * dx + kij * (nxi - NX[j]);
+                        ssy[l] += t * dy + kij * (nyi - NY[j]);
+                        ssz[l] += t * dz + kij * (nzi - NZ[j]);
+                      }
+                    } else {
+                  // Becker & Teschner 2007 eq. 13: a_i -= kappa sum_j x_ij W(r), with W taken
+                  // at no less than the rest spacing: below it the pull would keep growing
+                  // as a pair closes and draw the particles into clusters (measured: nearest
+                  // neighbours 0.85 dx -> 0.0 in 0.4 s on a cube) that pressure does not
+                  // resist (SPlisHSPlasH guards its Becker 2007 force the same way).
+#pragma omp simd
+                      for (int l = 0; l < kL; ++l) {
+                        const std::size_t j = std::size_t(j0) + std::size_t(l);
+                        const Real dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
+                        const Real r2 = dx * dx + dy * dy + dz * dz;
+                        const Real rw = std::max(std::sqrt(r2), s_spacing);
+                        const Real w = kern.density(rw * rw, rw);
+                        const Real t = l < live ? w : Real(0);
+                        ssx[l] += t * dx, ssy[l] += t * dy, ssz[l] += t * dz;
+                      }
                     }
                   }
                 }
@@ -1491,6 +1622,10 @@ private:
             if constexpr (kArtificial) {
               axi -= m * aax, ayi -= m * aay, azi -= m * aaz;
             }
+            if constexpr (kSurface) {
+              axi -= st_coef * lane_sum(ssx), ayi -= st_coef * lane_sum(ssy),
+                  azi -= st_coef * lane_sum(ssz);
+            }
             if constexpr (kFriction) {
               const Real f = mu_wall * inv_rho0 * inv_rhoi * blap;
               axi -= f * vxi, ayi -= f * vyi, azi -= f * vzi;
@@ -1512,6 +1647,7 @@ private:
     if (kArtificial) counters_.evaluations[effect_index(Effect::artificial_viscosity)] += fluid;
     if (kWalls) counters_.evaluations[effect_index(Effect::walls)] += boundary;
     if (kFriction) counters_.evaluations[effect_index(Effect::wall_friction)] += boundary;
+    if (kSurface) counters_.evaluations[effect_index(Effect::surface_tension)] += fluid;
     if (gravity_on_) counters_.evaluations[effect_index(Effect::gravity)] += n_;
   }
 
@@ -1522,7 +1658,11 @@ private:
   CubicSplineSet<Real> cubic_;
   MullerSet<Real> muller_;
   double H_ = 0, h_ = 0, rho0_ = 0, k_ = 0, gamma_ = 7, mu_ = 0, alpha_ = 0, c_ = 0, mass_ = 0;
-  double mu_wall_ = 0; // wall friction coefficient, Pa s
+  double mu_wall_ = 0;         // wall friction coefficient, Pa s
+  double surface_tension_ = 0; // the surface tension model's coefficient
+  double sigma_ = 0;           // the surface tension it gives, N/m (surface_tension_sigma)
+  bool akinci_ = true;         // model: Akinci 2013 (else Becker & Teschner 2007)
+  Column<Real> nx_, ny_, nz_;  // Akinci normals (allocated when that model runs)
   bool gamma_int_ = true, gravity_on_ = false;
   unsigned pair_mask_ = 0;
   Real g_[3] = {0, 0, 0};

@@ -67,9 +67,10 @@ struct RunResult {
   std::vector<std::string> effects; ///< names of the effects that ran
   std::size_t fluid_particles = 0;  ///< sampled at the start
   std::size_t boundary_particles = 0;
-  double particle_mass = 0;  ///< kg
-  double stiffness = 0;      ///< Tait k, Pa
-  double speed_of_sound = 0; ///< m/s
+  double particle_mass = 0;         ///< kg
+  double stiffness = 0;             ///< Tait k, Pa
+  double speed_of_sound = 0;        ///< m/s
+  double surface_tension_sigma = 0; ///< N/m, 0 without surface tension (surface_tension_sigma())
   std::size_t memory_bytes = 0;
   WorkCounters counters;
   std::vector<FrameRecord> frames;

@@ -21,6 +21,15 @@ enum class Effect : unsigned {
   /// Viscous coupling of the fluid to the boundary particles (walls and colliders) with the
   /// coefficient material.wall_friction: needs "walls".
   wall_friction = 1u << 5,
+  /// Surface tension (material.surface_tension): Akinci et al. 2013 cohesion and curvature, or
+  /// Becker & Teschner 2007 cohesion; needs "pressure".
+  surface_tension = 1u << 6,
+};
+
+/// Surface tension models (material.surface_tension.model).
+enum class SurfaceTensionModel {
+  akinci,          ///< Akinci, Akinci & Teschner 2013: cohesion spline C(r) and curvature term
+  becker_teschner, ///< Becker & Teschner 2007 eq. 13: cohesion a_i = -k sum_j x_ij W_ij
 };
 
 /// A set of effects (bit mask of Effect).
@@ -80,6 +89,11 @@ struct Material {
   /// Dynamic viscosity of the fluid-wall coupling, Pa s, when the effect wall_friction is on
   /// (the fluid's own viscosity makes the walls about as sticky as the fluid is viscous).
   double wall_friction = 0.0;
+  /// Surface tension model and coefficient, when that effect is on: akinci's gamma in
+  /// m^4/(kg s^2) (F_ij = -gamma m_i m_j C(r) x_ij/r - gamma m_i (n_i - n_j), Akinci et al. 2013
+  /// eqs. 1, 5), becker_teschner's k in m^3/s^2 (a_i = -k sum_j x_ij W_ij, eq. 13).
+  SurfaceTensionModel surface_tension_model = SurfaceTensionModel::akinci;
+  double surface_tension = 0.0;
   /// Expected largest speed, m/s, used only with density_error (eta): c_s = v_max / sqrt(eta).
   double max_speed = 0.0;
 };
@@ -91,8 +105,13 @@ struct TimeSettings {
   double cfl = 0.4;              ///< CFL number lambda in dt <= lambda h / (c_s + v_max)
   double force_factor = 0.25;    ///< dt <= force_factor sqrt(h / a_max) (Monaghan 1992)
   double viscous_factor = 0.125; ///< dt <= viscous_factor h^2 rho0 / mu (Monaghan 1992)
-  double dt_min = 1e-7;          ///< floor of the time step, s (a warning when hit)
-  double dt_max = 0.005;         ///< ceiling of the time step, s
+  /// dt <= capillary_factor sqrt(rho0 h^3 / (2 pi sigma)) with surface tension on, sigma
+  /// from surface_tension_sigma() (the capillary-wave limit of Brackbill, Kothe & Zemach 1992;
+  /// Morris 2000 uses 0.25 in SPH): the step resolves the fastest capillary wave the particles
+  /// can carry.
+  double capillary_factor = 0.25;
+  double dt_min = 1e-7;  ///< floor of the time step, s (a warning when hit)
+  double dt_max = 0.005; ///< ceiling of the time step, s
   /// Number of frames including frame 0 (the initial state): round(duration fps) + 1.
   int frame_count() const;
 };

@@ -17,7 +17,7 @@
 namespace tait::sim {
 
 /// Number of effects (the size of per-effect counter arrays, indexed by effect_index()).
-inline constexpr std::size_t kEffectCount = 6;
+inline constexpr std::size_t kEffectCount = 7;
 /// Bit position of an effect, 0..kEffectCount-1, in the order of all_effects().
 std::size_t effect_index(Effect e);
 
@@ -40,7 +40,7 @@ struct WorkCounters {
 };
 
 /// What limited the time step.
-enum class StepLimit { cfl, force, viscous, dt_max, frame, floor };
+enum class StepLimit { cfl, force, viscous, dt_max, frame, floor, capillary };
 /// Name of a StepLimit ("cfl", "force", ...).
 const char* step_limit_name(StepLimit limit);
 
@@ -49,7 +49,7 @@ struct AdvanceReport {
   std::uint64_t steps = 0;
   double dt_min = 0;                     ///< smallest step, s
   double dt_max = 0;                     ///< largest step, s
-  std::array<std::uint64_t, 6> limits{}; ///< steps per StepLimit
+  std::array<std::uint64_t, 7> limits{}; ///< steps per StepLimit
   std::uint64_t dt_floor_hits = 0;
 };
 
@@ -70,6 +70,15 @@ struct StateStats {
   std::size_t escaped = 0;
   std::size_t particles = 0; ///< fluid particles present
 };
+
+/// The surface tension sigma, N/m, that the scene's surface tension model and coefficient give
+/// (0 when the effect is off), for the capillary time-step limit and run.json. It is the
+/// continuum surface energy of the model's pair cohesion f(r) between particles of number
+/// density n = rho0/m, sigma = (pi n^2 / 8) int_0^H f(r) r^4 dr (Kirkwood & Buff 1949 with a
+/// uniform pair distribution; the energy to part two half-spaces), times the model's
+/// calibration factor measured with an oscillating droplet against Rayleigh's frequency
+/// (tests/sim/test_surface_tension.cpp, docs/scene-format.md).
+double surface_tension_sigma(const Scene& scene, double particle_mass);
 
 /// The solver. Not copyable; movable.
 class Solver {
@@ -99,6 +108,8 @@ public:
   double particle_mass() const;  ///< kg
   double support_radius() const; ///< m
   double speed_of_sound() const; ///< m/s (0 without pressure)
+  /// surface_tension_sigma() of this scene, N/m (0 without surface tension).
+  double surface_tension_sigma() const;
   const Scene& scene() const;
   /// Heap bytes held by particle arrays, grids and scratch.
   std::size_t memory_bytes() const;

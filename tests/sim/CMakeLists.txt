@@ -10,3 +10,12 @@ tait_add_test(test_sim_hydrostatic_slow SOURCES test_hydrostatic_slow.cpp test_h
 # Mesh colliders in the solver: the exact inside test of tait_colliders is the oracle.
 tait_add_test(test_sim_mesh_colliders SOURCES test_mesh_colliders.cpp test_helpers.cpp
   LIBS tait_sim tait_colliders)
+# Surface tension: the cube that becomes a sphere is measured on the reconstructed surface (the
+# frame is handed over as a cache frame, as between the stages); the droplet's calibration
+# against Rayleigh's frequency runs in the slow suite.
+tait_add_test(test_sim_surface_tension
+  SOURCES test_surface_tension.cpp surface_tension_support.cpp test_helpers.cpp
+  LIBS tait_sim tait_reconstruct)
+tait_add_test(test_sim_surface_tension_slow
+  SOURCES test_surface_tension_slow.cpp surface_tension_support.cpp test_helpers.cpp
+  LIBS tait_sim LABEL slow)

@@ -205,6 +205,48 @@ TEST(Scene, WallFrictionNeedsItsEffectTheWallsAndACoefficient) {
                "material.wall_friction: the effect \"wall_friction\" is listed");
 }
 
+TEST(Scene, SurfaceTensionNeedsItsEffectPressureAModelAndACoefficient) {
+  const std::string box = R"([{"box": {"min": [0, 0, 0], "max": [0.1, 0.1, 0.1]}}])";
+  const std::string container = R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})";
+  auto material = [](const std::string& surface) {
+    return R"({"rest_density": 1000, "speed_of_sound": 10)" + surface + "}";
+  };
+  const std::string akinci = R"(, "surface_tension": {"model": "akinci", "coefficient": 0.5})";
+  const Scene s = parse_scene(
+      scene_json(R"(["pressure", "surface_tension"])", box, container, material(akinci)),
+      "scene.json");
+  EXPECT_TRUE(s.effects.has(Effect::surface_tension));
+  EXPECT_EQ(s.material.surface_tension_model, SurfaceTensionModel::akinci);
+  EXPECT_EQ(s.material.surface_tension, 0.5);
+  const Scene bt = parse_scene(
+      scene_json(
+          R"(["pressure", "surface_tension"])", box, container,
+          material(R"(, "surface_tension": {"model": "becker_teschner", "coefficient": 1e-3})")),
+      "scene.json");
+  EXPECT_EQ(bt.material.surface_tension_model, SurfaceTensionModel::becker_teschner);
+  expect_error(
+      scene_json(R"(["gravity", "surface_tension"])", box, container, material(akinci)),
+      "effects: \"surface_tension\" acts on a pressure-bound fluid: list \"pressure\" too");
+  expect_error(scene_json(R"(["pressure"])", box, container, material(akinci)),
+               "material.surface_tension: is set but the effect \"surface_tension\" is not listed");
+  expect_error(scene_json(R"(["pressure", "surface_tension"])", box, container, material("")),
+               "material.surface_tension");
+  expect_error(scene_json(R"(["pressure", "surface_tension"])", box, container,
+                          material(R"(, "surface_tension": {"model": "akinci"})")),
+               "material.surface_tension.coefficient: required key is missing");
+  expect_error(
+      scene_json(R"(["pressure", "surface_tension"])", box, container,
+                 material(R"(, "surface_tension": {"model": "akinci", "coefficient": 0})")),
+      "material.surface_tension.coefficient: must be positive");
+  expect_error(scene_json(R"(["pressure", "surface_tension"])", box, container,
+                          material(R"(, "surface_tension": {"model": "beker", "coefficient": 1})")),
+               "material.surface_tension.model: \"beker\" is not one of");
+  expect_error(scene_json(R"(["pressure", "surface_tension"])", box, container,
+                          material(R"(, "surface_tension": {"model": "akinci", "coefficient": 1,
+                                      "sigma": 0.07})")),
+               "material.surface_tension.sigma");
+}
+
 TEST(Scene, EmittersAreValidated) {
   const std::string box = R"([{"box": {"min": [0, 0, 0], "max": [0.1, 0.1, 0.1]}}])";
   auto with = [&](const std::string& emitter) {

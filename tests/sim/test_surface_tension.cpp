@@ -1,0 +1,144 @@
+// Surface tension (issue 8): a cube of fluid in zero gravity becomes a sphere, measured on the
+// reconstructed surface; the capillary time-step limit acts only when the effect is on; the
+// effect conserves momentum and costs nothing when absent. The droplet's mode-2 calibration
+// against Rayleigh's frequency is in test_surface_tension_slow.cpp.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "surface_tension_support.h"
+#include "tait/cache/frame.h"
+#include "tait/reconstruct/reconstruct.h"
+#include "tait/sim/scene.h"
+#include "tait/sim/solver.h"
+#include "test_helpers.h"
+
+using namespace tait::sim;
+using tait::sim::testing::make_scene;
+using tait::sim::testing::zero_g_cube;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Sphericity psi = pi^(1/3) (6 V)^(2/3) / A (Wadell 1935) of the surface reconstructed from the
+// solver's particles: 1 for a sphere, 0.806 for a cube. The anisotropic kernels (tait run's
+// default) keep a cube's edges and faces sharpest: its 10^3-particle cube measures 0.853, the
+// isotropic kernel's 0.907 (both round the edges by about a kernel radius). The isotropic
+// kernel bridges gaps of a spacing or two between particles, so it sees the outline only.
+double sphericity(const Solver& solver, const std::string& kernel = "aniso") {
+  tait::cache::ParticleFrame frame;
+  solver.fill_frame(frame, 0);
+  tait::reconstruct::ReconstructionSettings settings;
+  settings.kernel = kernel;
+  const tait::reconstruct::SurfaceResult surface =
+      tait::reconstruct::reconstruct_surface(frame, settings);
+  EXPECT_TRUE(surface.metrics.closed);
+  EXPECT_TRUE(surface.metrics.manifold);
+  const double V = surface.metrics.volume, A = surface.metrics.area;
+  return std::cbrt(kPi) * std::pow(6 * V, 2.0 / 3.0) / A;
+}
+
+struct Rounding {
+  double psi_start = 0, psi_end = 0;         ///< anisotropic reconstruction
+  double outline_start = 0, outline_end = 0; ///< isotropic reconstruction (the outline)
+  double momentum = 0;                       ///< |total momentum| at the end, kg m/s
+  double density_error_max = 0;
+  std::uint64_t evaluations = 0; ///< surface tension pair terms evaluated
+};
+
+Rounding round_cube(const std::string& model, double coefficient, double duration) {
+  Solver solver(zero_g_cube(model, coefficient));
+  Rounding out;
+  out.psi_start = sphericity(solver);
+  out.outline_start = sphericity(solver, "iso");
+  solver.advance_to(duration);
+  out.psi_end = sphericity(solver);
+  out.outline_end = sphericity(solver, "iso");
+  const StateStats stats = solver.stats();
+  out.momentum = std::hypot(stats.momentum[0], stats.momentum[1], stats.momentum[2]);
+  out.density_error_max = stats.density_error_max;
+  out.evaluations = solver.counters().evaluations[effect_index(Effect::surface_tension)];
+  std::printf("%s %g: sphericity %.4f -> %.4f (outline %.4f -> %.4f) in %g s, sigma %.4g N/m, "
+              "|P| %.2e kg m/s, max density error %.4f\n",
+              model.c_str(), coefficient, out.psi_start, out.psi_end, out.outline_start,
+              out.outline_end, duration, solver.surface_tension_sigma(), out.momentum,
+              out.density_error_max);
+  return out;
+}
+
+} // namespace
+
+// Akinci et al. 2013, gamma = 0.005 (sigma ~ 0.012 N/m at this spacing): a 10 cm cube of 1000
+// particles rounds within 1.5 s, from the reconstructed cube's 0.853 to above 0.95.
+TEST(SurfaceTension, AkinciPullsACubeIntoASphere) {
+  const Rounding r = round_cube("akinci", 0.005, 1.5);
+  EXPECT_LT(r.psi_start, 0.87);
+  EXPECT_GT(r.psi_end, 0.95);
+  EXPECT_GT(r.outline_end, 0.95);
+  EXPECT_GT(r.evaluations, 0u);
+  // Pair forces are antisymmetric: momentum stays at round-off (1 kg of fluid).
+  EXPECT_LT(r.momentum, 1e-9);
+  EXPECT_LT(r.density_error_max, 0.03);
+}
+
+// Becker & Teschner 2007 cohesion, kappa = 2e-4 m^3/s^2 (sigma ~ 0.006 N/m by the continuum
+// estimate): the outline rounds as well, but a purely attractive pair force has no preferred
+// distance, so the particles pack tighter in places and open gaps of a spacing or so between
+// them, which the anisotropic surface wraps one by one (docs/scene-format.md). The test holds the
+// outline to the Akinci band and prints the anisotropic figure.
+TEST(SurfaceTension, BeckerTeschnerPullsACubesOutlineIntoASphere) {
+  const Rounding r = round_cube("becker_teschner", 2e-4, 1.5);
+  EXPECT_LT(r.outline_start, 0.92);
+  EXPECT_GT(r.outline_end, 0.95);
+  EXPECT_GT(r.evaluations, 0u);
+  EXPECT_LT(r.momentum, 1e-9);
+  EXPECT_LT(r.density_error_max, 0.03);
+}
+
+// Without the effect the cube keeps its shape (nothing pulls it), and no surface tension term
+// is evaluated.
+TEST(SurfaceTension, AbsentEffectIsNeverComputedAndTheCubeStaysACube) {
+  const Scene scene =
+      make_scene(R"(["pressure", "viscosity"])",
+                 R"([{"box": {"min": [0.15, 0.15, 0.15], "max": [0.25, 0.25, 0.25]}}])",
+                 R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})",
+                 R"({"rest_density": 1000, "viscosity": 0.5, "speed_of_sound": 5})",
+                 R"(, "particle_spacing": 0.01, "gravity": [0, 0, 0])");
+  Solver solver(scene);
+  const double psi_start = sphericity(solver);
+  solver.advance_to(0.5);
+  EXPECT_NEAR(sphericity(solver), psi_start, 0.01);
+  EXPECT_EQ(solver.counters().evaluations[effect_index(Effect::surface_tension)], 0u);
+  EXPECT_EQ(solver.surface_tension_sigma(), 0.0);
+}
+
+// The capillary limit dt <= 0.25 sqrt(rho0 h^3 / (2 pi sigma)) holds every step when surface
+// tension is on, binds when sigma is large, and is never applied when the effect is off.
+TEST(SurfaceTension, CapillaryStepLimitOnlyWhenOn) {
+  auto run = [](const std::string& effects, const std::string& surface) {
+    const Scene scene = make_scene(
+        effects, R"([{"box": {"min": [0.15, 0.15, 0.15], "max": [0.25, 0.25, 0.25]}}])",
+        R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})",
+        R"({"rest_density": 1000, "viscosity": 0.5, "speed_of_sound": 5)" + surface + "}",
+        R"(, "particle_spacing": 0.01, "gravity": [0, 0, 0])");
+    Solver solver(scene);
+    const AdvanceReport report = solver.advance_to(0.02);
+    return std::make_pair(report, solver.surface_tension_sigma());
+  };
+  const double h = 0.01; // smoothing length: support radius 2 dx, h = dx
+  const auto [off, sigma_off] = run(R"(["pressure", "viscosity"])", "");
+  EXPECT_EQ(sigma_off, 0.0);
+  EXPECT_EQ(off.limits[static_cast<std::size_t>(StepLimit::capillary)], 0u);
+  // gamma = 50 gives sigma ~ 120 N/m: the capillary limit (~2.9e-4 s) is below the CFL step
+  // at rest (0.4 h / c = 8e-4 s), so it must bind.
+  const auto [on, sigma_on] = run(R"(["pressure", "viscosity", "surface_tension"])",
+                                  R"(, "surface_tension": {"model": "akinci", "coefficient": 50})");
+  ASSERT_GT(sigma_on, 0.0);
+  const double limit = 0.25 * std::sqrt(1000 * h * h * h / (2 * kPi * sigma_on));
+  EXPECT_LE(on.dt_max, limit * (1 + 1e-12));
+  EXPECT_GT(on.limits[static_cast<std::size_t>(StepLimit::capillary)], 0u);
+  EXPECT_LT(on.dt_max, off.dt_max);
+}

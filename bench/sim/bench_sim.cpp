@@ -99,7 +99,8 @@ BENCHMARK(BM_CornerDamBreakDouble)
 
 // What each effect costs: the same corner dam break at about 64k fluid particles on 2 threads,
 // first with only gravity and pressure, then with each effect added alone (wall friction, a
-// mesh collider and an open face need the walls, so their rows add them to the walls row).
+// mesh collider and an open face need the walls, so their rows add them to the walls row; the
+// two surface tension rows add one model each).
 // The row's label names its effect set; compare items_per_second with the base row.
 enum EffectRow : int {
   kBase,
@@ -110,6 +111,8 @@ enum EffectRow : int {
   kWallsCollider,
   kWallsOpenFace,
   kEmitter,
+  kSurfaceAkinci,
+  kSurfaceBeckerTeschner,
   kRowCount
 };
 
@@ -170,6 +173,20 @@ void BM_EffectCost(benchmark::State& state) {
     label = "+ emitter (r = 5 cm, 2 m/s)";
     break;
   }
+  // The coefficient changes the forces, not the work per step (the capillary step limit is
+  // not what is timed here): water-like values.
+  case kSurfaceAkinci:
+    scene.effects.add(Effect::surface_tension);
+    scene.material.surface_tension_model = SurfaceTensionModel::akinci;
+    scene.material.surface_tension = 0.05;
+    label = "+ surface_tension (akinci)";
+    break;
+  case kSurfaceBeckerTeschner:
+    scene.effects.add(Effect::surface_tension);
+    scene.material.surface_tension_model = SurfaceTensionModel::becker_teschner;
+    scene.material.surface_tension = 2e-3;
+    label = "+ surface_tension (becker_teschner)";
+    break;
   default:
     break;
   }

@@ -1,12 +1,16 @@
 // Surface tension (issue 8): a cube of fluid in zero gravity becomes a sphere, measured on the
 // reconstructed surface; the capillary time-step limit acts only when the effect is on; the
-// effect conserves momentum and costs nothing when absent. The droplet's mode-2 calibration
-// against Rayleigh's frequency is in test_surface_tension_slow.cpp.
+// effect conserves momentum, costs nothing when absent, and is deterministic. The droplet's mode-2
+// calibration against Rayleigh's frequency is in test_surface_tension_slow.cpp.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
+#include <vector>
+
+#include <tbb/global_control.h>
 
 #include "surface_tension_support.h"
 #include "tait/cache/frame.h"
@@ -141,4 +145,37 @@ TEST(SurfaceTension, CapillaryStepLimitOnlyWhenOn) {
   EXPECT_LE(on.dt_max, limit * (1 + 1e-12));
   EXPECT_GT(on.limits[static_cast<std::size_t>(StepLimit::capillary)], 0u);
   EXPECT_LT(on.dt_max, off.dt_max);
+}
+
+// The surface tension terms are per-particle sums in a fixed order: the same positions, bit for
+// bit, with 1 and 2 threads, and a checkpoint taken mid-run continues bit-identically (the
+// normals are recomputed from the state, not stored).
+TEST(SurfaceTension, DeterministicAcrossThreadCountsAndThroughACheckpoint) {
+  for (const std::string model : {"akinci", "becker_teschner"}) {
+    SCOPED_TRACE(model);
+    const Scene scene = zero_g_cube(model, model == "akinci" ? 0.005 : 2e-4);
+    auto run = [&](int threads) {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+      Solver solver(scene);
+      solver.advance_to(0.1);
+      return solver.positions();
+    };
+    const std::vector<Vec3> two = run(2), one = run(1);
+    ASSERT_EQ(two.size(), one.size());
+    EXPECT_EQ(std::memcmp(two.data(), one.data(), two.size() * sizeof(Vec3)), 0);
+
+    Solver first(scene);
+    first.advance_to(0.05);
+    const std::vector<char> bytes = first.checkpoint();
+    first.advance_to(0.1);
+    Solver second(scene);
+    second.restore(bytes);
+    second.advance_to(0.1);
+    const std::vector<Vec3> a = first.positions(), b = second.positions();
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)), 0);
+    // Something moved (the test is not vacuous).
+    const std::vector<Vec3> start = Solver(scene).positions();
+    EXPECT_NE(std::memcmp(a.data(), start.data(), a.size() * sizeof(Vec3)), 0);
+  }
 }

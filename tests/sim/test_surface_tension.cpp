@@ -73,6 +73,15 @@ Rounding round_cube(const std::string& model, double coefficient, double duratio
   return out;
 }
 
+// What both models must do whatever the shape: evaluate their term, conserve momentum to
+// round-off (the pair terms are antisymmetric; 1 kg of fluid) and keep the fluid incompressible
+// to a few percent.
+void expect_sound_dynamics(const Rounding& r) {
+  EXPECT_GT(r.evaluations, 0u);
+  EXPECT_LT(r.momentum, 1e-9);
+  EXPECT_LT(r.density_error_max, 0.03);
+}
+
 } // namespace
 
 // Akinci et al. 2013, gamma = 0.005 (sigma ~ 0.012 N/m at this spacing): a 10 cm cube of 1000
@@ -82,10 +91,7 @@ TEST(SurfaceTension, AkinciPullsACubeIntoASphere) {
   EXPECT_LT(r.psi_start, 0.87);
   EXPECT_GT(r.psi_end, 0.95);
   EXPECT_GT(r.outline_end, 0.95);
-  EXPECT_GT(r.evaluations, 0u);
-  // Pair forces are antisymmetric: momentum stays at round-off (1 kg of fluid).
-  EXPECT_LT(r.momentum, 1e-9);
-  EXPECT_LT(r.density_error_max, 0.03);
+  expect_sound_dynamics(r);
 }
 
 // Becker & Teschner 2007 cohesion, kappa = 2e-4 m^3/s^2 (sigma ~ 0.006 N/m by the continuum
@@ -97,9 +103,7 @@ TEST(SurfaceTension, BeckerTeschnerPullsACubesOutlineIntoASphere) {
   const Rounding r = round_cube("becker_teschner", 2e-4, 1.5);
   EXPECT_LT(r.outline_start, 0.92);
   EXPECT_GT(r.outline_end, 0.95);
-  EXPECT_GT(r.evaluations, 0u);
-  EXPECT_LT(r.momentum, 1e-9);
-  EXPECT_LT(r.density_error_max, 0.03);
+  expect_sound_dynamics(r);
 }
 
 // Without the effect the cube keeps its shape (nothing pulls it), and no surface tension term

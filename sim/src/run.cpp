@@ -34,6 +34,7 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
   result.stiffness = scene.material.stiffness;
   result.speed_of_sound = solver.speed_of_sound();
   result.surface_tension_sigma = solver.surface_tension_sigma();
+  result.surface_tension_coefficient = solver.surface_tension_coefficient();
   result.memory_bytes = solver.memory_bytes();
   if (settings.on_start) settings.on_start(result);
 
@@ -209,6 +210,7 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
   doc["stiffness_source"] = scene.material.stiffness_source;
   doc["speed_of_sound"] = result.speed_of_sound;
   doc["surface_tension_sigma"] = result.surface_tension_sigma;
+  doc["surface_tension_coefficient"] = result.surface_tension_coefficient;
   doc["memory_bytes"] = result.memory_bytes;
   json counters;
   counters["steps"] = result.counters.steps;

@@ -602,14 +602,26 @@ Scene parse_scene(const std::string& text, const std::string& file) {
     if (s.effects.has(Effect::surface_tension)) {
       require(s.effects.has(Effect::pressure), file, "effects",
               "\"surface_tension\" acts on a pressure-bound fluid: list \"pressure\" too");
-      const ObjectReader st = m.object("surface_tension", {"model", "coefficient"});
+      const ObjectReader st = m.object("surface_tension", {"model", "coefficient", "sigma"});
       mat.surface_tension_model =
           st.string("model", "akinci", false, {"akinci", "becker_teschner"}) == "akinci"
               ? SurfaceTensionModel::akinci
               : SurfaceTensionModel::becker_teschner;
-      mat.surface_tension = st.number("coefficient", 0.0, true);
-      require(mat.surface_tension > 0, file, "material.surface_tension.coefficient",
-              "must be positive");
+      require(st.has("coefficient") != st.has("sigma"), file, "material.surface_tension",
+              "give exactly one of \"coefficient\" (the model's) and \"sigma\" (N/m)");
+      if (st.has("coefficient")) {
+        mat.surface_tension = st.number("coefficient", 0.0, true);
+        require(mat.surface_tension > 0, file, "material.surface_tension.coefficient",
+                "must be positive");
+      } else {
+        require(mat.surface_tension_model == SurfaceTensionModel::akinci, file,
+                "material.surface_tension.sigma",
+                "only the akinci model is calibrated against sigma: give becker_teschner's "
+                "\"coefficient\" (m^3/s^2)");
+        mat.surface_tension_target_sigma = st.number("sigma", 0.0, true);
+        require(mat.surface_tension_target_sigma > 0, file, "material.surface_tension.sigma",
+                "must be positive (N/m; water is 0.072)");
+      }
     } else {
       require(!m.has("surface_tension"), file, "material.surface_tension",
               "is set but the effect \"surface_tension\" is not listed");

@@ -23,8 +23,9 @@ namespace {
 // 1879, omega^2 = 8 sigma / (rho R^3)) over the continuum estimate of the model's pair cohesion,
 // at R = 10 dx, dx = 1 mm, rho0 = 1000 kg/m^3 (SurfaceTension.DropletMode2MatchesRayleigh
 // re-measures them and fails if they drift by more than 15%).
-// Akinci: the curvature term adds about as much again as the cohesion (measured 2.04 at
-// R = 10 dx, 2.08 at R = 8 and at 12.5 dx, with gamma = 1 and a 10% strain). Because the cohesion
+// Akinci: the curvature term adds about as much again as the cohesion (measured 2.06 at
+// R = 10 dx, 1.97 at 8 dx and 2.04 at 12.5 dx, each the mean period of three jittered droplets,
+// with gamma = 1 and a 10% strain). Because the cohesion
 // scales as rho0^2 and the curvature term as rho0, the factor holds for water-like densities.
 constexpr double kAkinciSigmaCalibration = 2.0;
 // Becker & Teschner: the cohesion is the whole model, and it is not calibrated: its droplet
@@ -32,14 +33,22 @@ constexpr double kAkinciSigmaCalibration = 2.0;
 // the continuum estimate stands. A droplet of R = 10 dx rang through a 0.6 s run at 0.22 times
 // this sigma, so the estimate errs towards a shorter capillary time step.
 constexpr double kBeckerTeschnerSigmaCalibration = 1.0;
+// The setup the Akinci calibration was measured in, and how far the rest density may stray
+// before surface_tension_calibration_warning() speaks (the curvature share scales as rho0, the
+// cohesion's as rho0^2: 20% off moves their sum by about 10%).
+constexpr double kAkinciCalibratedSupport = 2.0;    // spacings
+constexpr double kAkinciCalibratedDensity = 1000.0; // kg/m^3
+constexpr double kAkinciDensityBand = 0.2;
 // Midpoint-rule intervals of the sigma integrals over [0, H]: the integrands are piecewise
 // polynomials, so this is exact to ~1e-7.
 constexpr int kSigmaQuadratureIntervals = 4096;
 
 } // namespace
 
-double surface_tension_sigma(const Scene& scene, double particle_mass) {
-  if (!scene.effects.has(Effect::surface_tension) || !(particle_mass > 0)) return 0.0;
+namespace {
+
+// surface_tension_sigma() for a coefficient of 1 (sigma is linear in the coefficient).
+double sigma_per_coefficient(const Scene& scene, double particle_mass) {
   const Material& mat = scene.material;
   const double H = scene.support_radius(), rho0 = mat.rest_density;
   const double n = rho0 / particle_mass; // particles per m^3
@@ -53,7 +62,7 @@ double surface_tension_sigma(const Scene& scene, double particle_mass) {
       const double r = (k + 0.5) * dr;
       const double cubes = std::pow(H - r, 3) * std::pow(r, 3);
       const double C = c_norm * (2 * r > H ? cubes : 2 * cubes - std::pow(H, 6) / 64);
-      integral += mat.surface_tension * particle_mass * particle_mass * C * std::pow(r, 4) * dr;
+      integral += particle_mass * particle_mass * C * std::pow(r, 4) * dr;
     }
     integral *= kAkinciSigmaCalibration;
   } else {
@@ -65,11 +74,47 @@ double surface_tension_sigma(const Scene& scene, double particle_mass) {
       const double r = (k + 0.5) * dr, rw = std::max(r, scene.particle_spacing);
       const double W = scene.solver.kernel == KernelFamily::muller ? muller.density(rw * rw, rw)
                                                                    : cubic.density(rw * rw, rw);
-      integral += mat.surface_tension * particle_mass * r * W * std::pow(r, 4) * dr;
+      integral += particle_mass * r * W * std::pow(r, 4) * dr;
     }
     integral *= kBeckerTeschnerSigmaCalibration;
   }
   return kPi<double> / 8.0 * n * n * integral;
+}
+
+} // namespace
+
+double surface_tension_sigma(const Scene& scene, double particle_mass) {
+  if (!scene.effects.has(Effect::surface_tension) || !(particle_mass > 0)) return 0.0;
+  const Material& mat = scene.material;
+  if (mat.surface_tension_target_sigma > 0) return mat.surface_tension_target_sigma;
+  return mat.surface_tension * sigma_per_coefficient(scene, particle_mass);
+}
+
+std::string surface_tension_calibration_warning(const Scene& scene) {
+  if (!scene.effects.has(Effect::surface_tension)) return "";
+  const Material& mat = scene.material;
+  if (mat.surface_tension_model != SurfaceTensionModel::akinci)
+    return "surface tension: becker_teschner's sigma (surface_tension_sigma in run.json, used by "
+           "the capillary step limit) is an uncalibrated estimate, see docs/scene-format.md";
+  std::string differs;
+  auto add = [&](const std::string& what) { differs += (differs.empty() ? "" : ", ") + what; };
+  if (scene.solver.kernel != KernelFamily::cubic_spline) add("kernel muller");
+  if (std::abs(scene.solver.support_radius - kAkinciCalibratedSupport) > 1e-9)
+    add("support radius " + std::to_string(scene.solver.support_radius) + " spacings");
+  if (std::abs(mat.rest_density / kAkinciCalibratedDensity - 1) > kAkinciDensityBand)
+    add("rest density " + std::to_string(mat.rest_density) + " kg/m^3");
+  if (differs.empty()) return "";
+  return "surface tension: akinci's sigma was calibrated with the cubic spline, support radius "
+         "2 spacings and water's density; with " +
+         differs + " the sigma in run.json and the capillary step limit are estimates";
+}
+
+double surface_tension_coefficient(const Scene& scene, double particle_mass) {
+  if (!scene.effects.has(Effect::surface_tension) || !(particle_mass > 0)) return 0.0;
+  const Material& mat = scene.material;
+  if (mat.surface_tension_target_sigma > 0)
+    return mat.surface_tension_target_sigma / sigma_per_coefficient(scene, particle_mass);
+  return mat.surface_tension;
 }
 
 const char* step_limit_name(StepLimit limit) {
@@ -347,6 +392,10 @@ double Solver::speed_of_sound() const {
 
 double Solver::surface_tension_sigma() const {
   return impl_->surface_tension_sigma();
+}
+
+double Solver::surface_tension_coefficient() const {
+  return impl_->surface_tension_coefficient();
 }
 const Scene& Solver::scene() const {
   return impl_->scene();

@@ -85,6 +85,7 @@ public:
   virtual double support_radius() const = 0;
   virtual double speed_of_sound() const = 0;
   virtual double surface_tension_sigma() const = 0;
+  virtual double surface_tension_coefficient() const = 0;
   virtual const Scene& scene() const = 0;
   virtual std::size_t memory_bytes() const = 0;
   virtual std::string kernel_name() const = 0;
@@ -162,7 +163,6 @@ public:
     gamma_int_ = std::abs(gamma_ - std::round(gamma_)) < 1e-12;
     mu_ = m.viscosity;
     mu_wall_ = m.wall_friction;
-    surface_tension_ = m.surface_tension;
     akinci_ = m.surface_tension_model == SurfaceTensionModel::akinci;
     alpha_ = m.artificial_viscosity;
     c_ = scene_.effects.has(Effect::pressure) ? m.speed_of_sound : 0.0;
@@ -195,10 +195,13 @@ public:
         }
     mass_ = rho0_ / sum;
     sigma_ = tait::sim::surface_tension_sigma(scene_, mass_);
+    surface_tension_ = tait::sim::surface_tension_coefficient(scene_, mass_);
 
     if (scene_.effects.has(Effect::walls)) setup_boundary(state.boundary);
     solids_ = std::move(state.solids);
     setup_warnings_ = std::move(state.warnings);
+    if (const std::string w = surface_tension_calibration_warning(scene_); !w.empty())
+      setup_warnings_.push_back(w);
     load_fluid(state.positions, state.velocities);
   }
 
@@ -260,6 +263,7 @@ public:
   double support_radius() const override { return H_; }
   double speed_of_sound() const override { return c_; }
   double surface_tension_sigma() const override { return sigma_; }
+  double surface_tension_coefficient() const override { return surface_tension_; }
   const Scene& scene() const override { return scene_; }
   std::string kernel_name() const override {
     return scene_.solver.kernel == KernelFamily::muller ? "muller" : "cubic_spline";
@@ -270,8 +274,9 @@ public:
 
   std::size_t memory_bytes() const override {
     std::size_t bytes = 0;
-    for (const Column<Real>* c : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &rho_, &pterm_,
-                                  &inv_rho_, &scratch_, &bx_, &by_, &bz_, &bpsi_})
+    for (const Column<Real>* c :
+         {&x_,     &y_,       &z_,       &vx_, &vy_, &vz_, &ax_,   &ay_, &az_, &rho_,
+          &pterm_, &inv_rho_, &scratch_, &bx_, &by_, &bz_, &bpsi_, &nx_, &ny_, &nz_})
       bytes += c->bytes();
     bytes += id_.bytes() + iscratch_.bytes() + keys_.bytes() + order_.bytes();
     bytes += grid_.bytes() + bgrid_.bytes();
@@ -606,9 +611,8 @@ private:
     iscratch_.allocate(capacity, stagger++);
     keys_.allocate(capacity, stagger++);
     order_.allocate(capacity, stagger++);
-    // Surface tension reads normals in its pair term (zero, and never updated, for the
-    // Becker & Teschner model, which has no curvature term).
-    if (pair_mask_ & kSurfaceBit)
+    // The Akinci surface tension reads normals in its pair term.
+    if ((pair_mask_ & kSurfaceBit) && akinci_)
       for (Column<Real>* c : {&nx_, &ny_, &nz_})
         c->allocate(capacity, stagger++);
     setup_emitters();
@@ -678,12 +682,17 @@ private:
     };
     std::uint64_t taken = 0;
     relaxing_ = true; // no emission in pseudo-steps
+    // Nor surface tension: its cohesion depends on positions only and compresses the fluid by
+    // a few percent, so the pseudo-steps might never reach kRelaxTarget with it.
+    const unsigned mask = pair_mask_;
+    pair_mask_ &= ~kSurfaceBit;
     for (; taken < kMaxRelaxSteps && largest_density_ratio() > kRelaxTarget; ++taken) {
       zero_velocities();
       StepLimit limit;
       do_step(choose_dt(limit));
     }
     relaxing_ = false;
+    pair_mask_ = mask;
     // A particle the pseudo-steps pushed out through an open face stays removed and counted.
     const std::uint64_t removed = counters_.removed;
     steps_ = steps;
@@ -1217,8 +1226,8 @@ private:
 
   template <class K, PressureForm F, std::size_t... M>
   static std::array<ForcePass<K>, kPairMasks> make_force_table(std::index_sequence<M...>) {
-    // Friction without walls is refused by the scene parser; those entries reuse the
-    // frictionless passes, so only the 24 meaningful sets are compiled.
+    // Friction without walls and surface tension without pressure are refused by the scene
+    // parser; those entries reuse the passes without them (see effective_mask).
     return {{&SolverCore::template force_pass<K, effective_mask(static_cast<unsigned>(M)), F>...}};
   }
   static constexpr unsigned effective_mask(unsigned m) {
@@ -1399,12 +1408,14 @@ private:
     constexpr bool kSurface = kPressure && (M & kSurfaceBit) != 0;
     // Surface tension constants (the terms are in the lane loops below).
     const Real st_coef = Real(surface_tension_), two_rho0 = Real(2 * rho0_);
-    const Real cH = Real(H_), cH6_64 = Real(std::pow(H_, 6) / 64.0);
-    const Real c_norm = Real(32.0 / (kPi<double> * std::pow(H_, 9)));
+    // C(r) = 32/(pi H^3) c(u), u = r/H (Akinci et al. 2013 eq. 2 in units of H, so that no
+    // power of H beyond the third meets float range: 1/H^9 overflows below H ~ 70 um).
+    const Real cH = Real(H_), inv_cH = Real(1.0 / H_), cH6_64 = Real(1.0 / 64.0);
+    const Real c_norm = Real(32.0 / (kPi<double> * H_ * H_ * H_));
     const Real st_spacing = Real(scene_.particle_spacing);
     const Real r_floor = Real(1e-6 * H_); // the smallest r the Akinci term divides by
-    (void)st_coef, (void)two_rho0, (void)cH, (void)cH6_64, (void)c_norm, (void)st_spacing,
-        (void)r_floor;
+    (void)st_coef, (void)two_rho0, (void)cH, (void)inv_cH, (void)cH6_64, (void)c_norm,
+        (void)st_spacing, (void)r_floor;
     constexpr bool kGradient = kPressure || kArtificial;
     const Real m = Real(mass_), mu = Real(mu_);
     const Real mu_wall = Real(mu_wall_), inv_rho0 = Real(1.0 / rho0_);
@@ -1438,10 +1449,11 @@ private:
           // Lambda-local copies for the surface tension loops: read through the closure, the
           // compiler must reload them after every store and those loops stay scalar.
           const K kern = kernels;
-          const Real s_cH = cH, s_cH6_64 = cH6_64, s_c_norm = c_norm, s_two_rho0 = two_rho0;
+          const Real s_cH = cH, s_inv_cH = inv_cH, s_cH6_64 = cH6_64, s_c_norm = c_norm,
+                     s_two_rho0 = two_rho0;
           const Real s_spacing = st_spacing, s_r_floor = r_floor;
-          (void)NX, (void)NY, (void)NZ, (void)kern, (void)s_cH, (void)s_cH6_64, (void)s_c_norm,
-              (void)s_two_rho0, (void)s_spacing, (void)s_r_floor;
+          (void)NX, (void)NY, (void)NZ, (void)kern, (void)s_cH, (void)s_inv_cH, (void)s_cH6_64,
+              (void)s_c_norm, (void)s_two_rho0, (void)s_spacing, (void)s_r_floor;
           std::uint64_t local_fluid = 0, local_boundary = 0;
           for (std::size_t i = r.begin(); i != r.end(); ++i) {
             const Real xi = X[i], yi = Y[i], zi = Z[i];
@@ -1518,8 +1530,8 @@ private:
                         const Real dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
                         const Real r2 = dx * dx + dy * dy + dz * dz;
                         const Real rr = std::sqrt(r2);
-                        const Real hr = std::max(s_cH - rr, Real(0));
-                        const Real cubes = hr * hr * hr * r2 * rr;
+                        const Real u = rr * s_inv_cH, hu = std::max(Real(1) - u, Real(0));
+                        const Real cubes = hu * hu * hu * u * u * u;
                         const Real C =
                             s_c_norm * (Real(2) * rr > s_cH ? cubes : Real(2) * cubes - s_cH6_64);
                         // At r = 0 (the particle itself, or a coincident one) x_ij = 0, and the

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <random>
 
 #include "test_helpers.h"
 
@@ -109,7 +110,7 @@ OscillationFit fit_damped_oscillation(const std::vector<double>& t, const std::v
 }
 
 DropletFigures mode2_droplet(const std::string& model, double coefficient, double cells, double dx,
-                             double periods) {
+                             double periods, unsigned seed) {
   const double R = cells * dx, L = 4 * R, lo = L / 2 - R - dx, hi = L / 2 + R + dx;
   char geometry[300], extra[200];
   std::snprintf(geometry, sizeof geometry, R"([{"box": {"min": [%.17g, %.17g, %.17g],
@@ -140,6 +141,13 @@ DropletFigures mode2_droplet(const std::string& model, double coefficient, doubl
                       (p[2] - centre[2]) * (p[2] - centre[2]);
     if (d2 < R * R) ball.push_back(p);
   }
+  if (seed != 0) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> jitter(-0.01 * dx, 0.01 * dx);
+    for (Vec3& p : ball)
+      for (double& c : p)
+        c += jitter(rng);
+  }
   DropletFigures out;
   out.particles = ball.size();
   out.radius = std::cbrt(3.0 * solver.particle_mass() * double(ball.size()) / (4 * kPi * kRho0));
@@ -158,6 +166,8 @@ DropletFigures mode2_droplet(const std::string& model, double coefficient, doubl
     velocity[i] = {strain_rate * (ball[i][0] - centre[0]), strain_rate * (ball[i][1] - centre[1]),
                    -2 * strain_rate * (ball[i][2] - centre[2])};
   solver.set_particles(ball, velocity);
+  for (const Vec3& v : velocity)
+    out.gross_momentum += solver.particle_mass() * std::hypot(v[0], v[1], v[2]);
 
   const double start = solver.time(), duration = periods * period;
   const int samples = static_cast<int>(std::ceil(periods * 60));

@@ -37,7 +37,8 @@ struct DropletFigures {
   double omega_undamped = 0; ///< sqrt(omega^2 + beta^2), rad/s
   double sigma_measured = 0; ///< omega_undamped^2 rho0 R^3 / 8, N/m
   double density_error_max = 0;
-  double momentum = 0;               ///< |total momentum| at the end, kg m/s
+  double momentum = 0;       ///< |total momentum| at the end, kg m/s
+  double gross_momentum = 0; ///< sum of m |v_i| at the start, kg m/s (the scale of round-off)
   std::uint64_t capillary_steps = 0; ///< steps limited by the capillary condition
   std::uint64_t steps = 0;
 };
@@ -45,8 +46,10 @@ struct DropletFigures {
 /// A droplet of radius `cells` spacings (spacing dx, m) in zero gravity: the lattice's ball,
 /// started with the l = 2 potential flow v = A (x, y, -2z) (A = 10% of the expected frequency,
 /// a 10% strain) and run for `periods` expected periods; the quadrupole moment
-/// <z^2 - (x^2 + y^2)/2> / R^2 is sampled 60 times a period and fitted.
+/// <z^2 - (x^2 + y^2)/2> / R^2 is sampled 60 times a period and fitted. A nonzero `seed`
+/// jitters the lattice positions by up to 1% of the spacing (std::mt19937): an independent
+/// realisation of the same droplet.
 DropletFigures mode2_droplet(const std::string& model, double coefficient, double cells, double dx,
-                             double periods);
+                             double periods, unsigned seed = 0);
 
 } // namespace tait::sim::testing

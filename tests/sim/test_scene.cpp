@@ -233,7 +233,23 @@ TEST(Scene, SurfaceTensionNeedsItsEffectPressureAModelAndACoefficient) {
                "material.surface_tension");
   expect_error(scene_json(R"(["pressure", "surface_tension"])", box, container,
                           material(R"(, "surface_tension": {"model": "akinci"})")),
-               "material.surface_tension.coefficient: required key is missing");
+               "material.surface_tension: give exactly one of \"coefficient\"");
+  expect_error(scene_json(R"(["pressure", "surface_tension"])", box, container,
+                          material(R"(, "surface_tension": {"coefficient": 1, "sigma": 0.07})")),
+               "material.surface_tension: give exactly one of \"coefficient\"");
+  expect_error(scene_json(R"(["pressure", "surface_tension"])", box, container,
+                          material(R"(, "surface_tension": {"sigma": -0.07})")),
+               "material.surface_tension.sigma: must be positive");
+  const Scene by_sigma =
+      parse_scene(scene_json(R"(["pressure", "surface_tension"])", box, container,
+                             material(R"(, "surface_tension": {"sigma": 0.072})")),
+                  "scene.json");
+  EXPECT_EQ(by_sigma.material.surface_tension_target_sigma, 0.072);
+  EXPECT_EQ(by_sigma.material.surface_tension, 0.0);
+  expect_error(scene_json(R"(["pressure", "surface_tension"])", box, container,
+                          material(R"(, "surface_tension": {"model": "becker_teschner",
+                                      "sigma": 0.07})")),
+               "material.surface_tension.sigma: only the akinci model is calibrated");
   expect_error(
       scene_json(R"(["pressure", "surface_tension"])", box, container,
                  material(R"(, "surface_tension": {"model": "akinci", "coefficient": 0})")),
@@ -243,8 +259,8 @@ TEST(Scene, SurfaceTensionNeedsItsEffectPressureAModelAndACoefficient) {
                "material.surface_tension.model: \"beker\" is not one of");
   expect_error(scene_json(R"(["pressure", "surface_tension"])", box, container,
                           material(R"(, "surface_tension": {"model": "akinci", "coefficient": 1,
-                                      "sigma": 0.07})")),
-               "material.surface_tension.sigma");
+                                      "angle": 90})")),
+               "material.surface_tension.angle");
 }
 
 TEST(Scene, EmittersAreValidated) {

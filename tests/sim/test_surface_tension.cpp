@@ -183,3 +183,75 @@ TEST(SurfaceTension, DeterministicAcrossThreadCountsAndThroughACheckpoint) {
     EXPECT_NE(std::memcmp(a.data(), start.data(), a.size() * sizeof(Vec3)), 0);
   }
 }
+
+// "sigma" instead of "coefficient" (Akinci only): the solver takes the coefficient that gives
+// that sigma at the scene's spacing, reports both, and runs exactly as a scene given that
+// coefficient. (Bit for bit because the capillary limit does not bind here: the two sigmas may
+// differ in the last bit, and with it the step.)
+TEST(SurfaceTension, TargetSigmaPicksTheCoefficientThatGivesIt) {
+  {
+    const std::string model = "akinci";
+    auto scene_with = [&](const std::string& key, double value) {
+      char surface[200];
+      std::snprintf(surface, sizeof surface, R"(, "surface_tension": {"model": "%s", "%s": %.17g})",
+                    model.c_str(), key.c_str(), value);
+      return make_scene(R"(["pressure", "viscosity", "surface_tension"])",
+                        R"([{"box": {"min": [0.15, 0.15, 0.15], "max": [0.25, 0.25, 0.25]}}])",
+                        R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})",
+                        R"({"rest_density": 1000, "viscosity": 0.5, "speed_of_sound": 5)" +
+                            std::string(surface) + "}",
+                        R"(, "particle_spacing": 0.01, "gravity": [0, 0, 0])");
+    };
+    Solver by_sigma(scene_with("sigma", 0.03));
+    const double coefficient = by_sigma.surface_tension_coefficient();
+    // sigma = 2.0 x 4 gamma rho0^2 H^2 I, I = 21/28160 (docs/scene-format.md; the particle
+    // mass cancels): gamma = 0.01257 at H = 2 cm. The solver integrates numerically.
+    const double expected = 0.03 / (8 * 1e6 * 0.02 * 0.02 * 21.0 / 28160.0);
+    EXPECT_NEAR(coefficient, expected, 1e-5 * expected);
+    Solver by_coefficient(scene_with("coefficient", coefficient));
+    EXPECT_NEAR(by_coefficient.surface_tension_sigma(), 0.03, 1e-12);
+    by_sigma.advance_to(0.05);
+    by_coefficient.advance_to(0.05);
+    const std::vector<Vec3> a = by_sigma.positions(), b = by_coefficient.positions();
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)), 0);
+  }
+}
+
+// Surface tension with everything else a scene may hold: walls, an emitter adding particles
+// mid-run (their normals are computed like everyone's), the Mueller kernel set, and a spacing of
+// 20 um in float precision (the Akinci spline is evaluated in units of H, so no power of H
+// leaves float range). Every run must stay finite (a NaN stops the solver with an error).
+TEST(SurfaceTension, ComposesWithWallsEmittersTheMullerKernelAndTinySpacings) {
+  const Scene pool =
+      make_scene(R"(["gravity", "pressure", "viscosity", "walls", "surface_tension"])",
+                 R"([{"box": {"min": [0, 0, 0], "max": [0.02, 0.005, 0.02]}}])",
+                 R"({"min": [0, 0, 0], "max": [0.02, 0.02, 0.02]})",
+                 R"({"rest_density": 1000, "viscosity": 0.001, "speed_of_sound": 5,
+          "surface_tension": {"sigma": 0.072}})",
+                 R"(, "particle_spacing": 0.001, "solver": {"kernel": "muller"},
+          "emitters": [{"shape": "circle", "center": [0.01, 0.015, 0.01], "radius": 0.002,
+                        "velocity": [0, -0.5, 0], "start": 0, "end": 0.05}])");
+  Solver solver(pool);
+  EXPECT_FALSE(solver.setup_warnings().empty()); // muller: the calibration does not hold
+  const std::size_t sampled = solver.fluid_count();
+  solver.advance_to(0.05);
+  EXPECT_GT(solver.fluid_count(), sampled);
+  EXPECT_GT(solver.counters().evaluations[effect_index(Effect::surface_tension)], 0u);
+  EXPECT_EQ(solver.stats().escaped, 0u);
+
+  const Scene tiny = make_scene(
+      R"(["pressure", "viscosity", "surface_tension"])",
+      R"([{"box": {"min": [0.0004, 0.0004, 0.0004], "max": [0.00052, 0.00052, 0.00052]}}])",
+      R"({"min": [0, 0, 0], "max": [0.001, 0.001, 0.001]})",
+      R"({"rest_density": 1000, "viscosity": 0.001, "speed_of_sound": 2,
+          "surface_tension": {"sigma": 0.072}})",
+      R"(, "particle_spacing": 0.00002, "gravity": [0, 0, 0])");
+  Solver small(tiny);
+  EXPECT_TRUE(small.setup_warnings().empty());
+  small.advance_to(1e-4);
+  for (const Vec3& a : small.accelerations())
+    for (double c : a)
+      ASSERT_TRUE(std::isfinite(c));
+  EXPECT_GT(small.steps(), 0u);
+}

@@ -71,6 +71,7 @@ struct RunResult {
   double stiffness = 0;             ///< Tait k, Pa
   double speed_of_sound = 0;        ///< m/s
   double surface_tension_sigma = 0; ///< N/m, 0 without surface tension (surface_tension_sigma())
+  double surface_tension_coefficient = 0; ///< the model coefficient used (0 without)
   std::size_t memory_bytes = 0;
   WorkCounters counters;
   std::vector<FrameRecord> frames;

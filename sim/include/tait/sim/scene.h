@@ -91,9 +91,12 @@ struct Material {
   double wall_friction = 0.0;
   /// Surface tension model and coefficient, when that effect is on: akinci's gamma in
   /// m^4/(kg s^2) (F_ij = -gamma m_i m_j C(r) x_ij/r - gamma m_i (n_i - n_j), Akinci et al. 2013
-  /// eqs. 1, 5), becker_teschner's k in m^3/s^2 (a_i = -k sum_j x_ij W_ij, eq. 13).
+  /// eqs. 1, 5), becker_teschner's k in m^3/s^2 (a_i = -k sum_j x_ij W_ij, eq. 13). Exactly one
+  /// of the coefficient and the target sigma is given (the other stays 0): with sigma, N/m, the
+  /// solver takes the coefficient that surface_tension_sigma() says gives it at this spacing.
   SurfaceTensionModel surface_tension_model = SurfaceTensionModel::akinci;
   double surface_tension = 0.0;
+  double surface_tension_target_sigma = 0.0;
   /// Expected largest speed, m/s, used only with density_error (eta): c_s = v_max / sqrt(eta).
   double max_speed = 0.0;
 };

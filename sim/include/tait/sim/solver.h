@@ -80,6 +80,14 @@ struct StateStats {
 /// (tests/sim/test_surface_tension.cpp, docs/scene-format.md).
 double surface_tension_sigma(const Scene& scene, double particle_mass);
 
+/// Empty when the scene's surface tension (if any) is in the setup its sigma was calibrated in;
+/// otherwise a warning naming what differs (the Solver adds it to setup_warnings()).
+std::string surface_tension_calibration_warning(const Scene& scene);
+
+/// The model coefficient the solver uses: the scene's, or, when the scene gives a target sigma,
+/// the coefficient that surface_tension_sigma() says gives it (sigma is linear in it).
+double surface_tension_coefficient(const Scene& scene, double particle_mass);
+
 /// The solver. Not copyable; movable.
 class Solver {
 public:
@@ -110,6 +118,8 @@ public:
   double speed_of_sound() const; ///< m/s (0 without pressure)
   /// surface_tension_sigma() of this scene, N/m (0 without surface tension).
   double surface_tension_sigma() const;
+  /// surface_tension_coefficient() of this scene (0 without surface tension).
+  double surface_tension_coefficient() const;
   const Scene& scene() const;
   /// Heap bytes held by particle arrays, grids and scratch.
   std::size_t memory_bytes() const;

@@ -1406,16 +1406,8 @@ private:
     constexpr bool kWalls = (M & kWallsBit) != 0;
     constexpr bool kFriction = kWalls && (M & kFrictionBit) != 0;
     constexpr bool kSurface = kPressure && (M & kSurfaceBit) != 0;
-    // Surface tension constants (the terms are in the lane loops below).
-    const Real st_coef = Real(surface_tension_), two_rho0 = Real(2 * rho0_);
-    // C(r) = 32/(pi H^3) c(u), u = r/H (Akinci et al. 2013 eq. 2 in units of H, so that no
-    // power of H beyond the third meets float range: 1/H^9 overflows below H ~ 70 um).
-    const Real cH = Real(H_), inv_cH = Real(1.0 / H_), cH6_64 = Real(1.0 / 64.0);
-    const Real c_norm = Real(32.0 / (kPi<double> * H_ * H_ * H_));
-    const Real st_spacing = Real(scene_.particle_spacing);
-    const Real r_floor = Real(1e-6 * H_); // the smallest r the Akinci term divides by
-    (void)st_coef, (void)two_rho0, (void)cH, (void)inv_cH, (void)cH6_64, (void)c_norm,
-        (void)st_spacing, (void)r_floor;
+    const Real st_coef = Real(surface_tension_); // the surface tension model's coefficient
+    (void)st_coef;
     constexpr bool kGradient = kPressure || kArtificial;
     const Real m = Real(mass_), mu = Real(mu_);
     const Real mu_wall = Real(mu_wall_), inv_rho0 = Real(1.0 / rho0_);
@@ -1446,12 +1438,16 @@ private:
           const Real* __restrict NX = nx_.data();
           const Real* __restrict NY = ny_.data();
           const Real* __restrict NZ = nz_.data();
-          // Lambda-local copies for the surface tension loops: read through the closure, the
+          // Surface tension constants, local to the lambda: read through the closure, the
           // compiler must reload them after every store and those loops stay scalar.
+          // C(r) = 32/(pi H^3) c(u), u = r/H (Akinci et al. 2013 eq. 2 in units of H, so that
+          // no power of H beyond the third meets float range: 1/H^9 overflows below H ~ 70 um).
           const K kern = kernels;
-          const Real s_cH = cH, s_inv_cH = inv_cH, s_cH6_64 = cH6_64, s_c_norm = c_norm,
-                     s_two_rho0 = two_rho0;
-          const Real s_spacing = st_spacing, s_r_floor = r_floor;
+          const Real s_cH = Real(H_), s_inv_cH = Real(1.0 / H_), s_cH6_64 = Real(1.0 / 64.0);
+          const Real s_c_norm = Real(32.0 / (kPi<double> * H_ * H_ * H_));
+          const Real s_two_rho0 = Real(2 * rho0_);
+          const Real s_spacing = Real(scene_.particle_spacing);
+          const Real s_r_floor = Real(1e-6 * H_); // the smallest r the Akinci term divides by
           (void)NX, (void)NY, (void)NZ, (void)kern, (void)s_cH, (void)s_inv_cH, (void)s_cH6_64,
               (void)s_c_norm, (void)s_two_rho0, (void)s_spacing, (void)s_r_floor;
           std::uint64_t local_fluid = 0, local_boundary = 0;

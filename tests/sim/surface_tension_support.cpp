@@ -69,15 +69,25 @@ double residual(const std::vector<double>& t, const std::vector<double>& q, doub
 
 } // namespace
 
-Scene zero_g_cube(const std::string& model, double coefficient) {
+Scene zero_g_cube_with(const std::string& surface_tension) {
   // Viscosity 0.5 Pa s damps the cube's oscillation about its spherical shape within the run
   // (viscous time rho L^2 / mu ~ 1 s at the cube's 5 cm half-edge); c_s = 5 m/s is 50 times the
   // largest speed the rounding reaches.
-  return make_scene(R"(["pressure", "viscosity", "surface_tension"])",
+  const bool on = !surface_tension.empty();
+  return make_scene(on ? R"(["pressure", "viscosity", "surface_tension"])"
+                       : R"(["pressure", "viscosity"])",
                     R"([{"box": {"min": [0.15, 0.15, 0.15], "max": [0.25, 0.25, 0.25]}}])",
                     R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})",
-                    surface_tension_material(model, coefficient, 0.5, 5.0),
+                    R"({"rest_density": 1000, "viscosity": 0.5, "speed_of_sound": 5)" +
+                        (on ? ", \"surface_tension\": " + surface_tension : std::string()) + "}",
                     R"(, "particle_spacing": 0.01, "gravity": [0, 0, 0])");
+}
+
+Scene zero_g_cube(const std::string& model, double coefficient) {
+  char surface[200];
+  std::snprintf(surface, sizeof surface, R"({"model": "%s", "coefficient": %.17g})", model.c_str(),
+                coefficient);
+  return zero_g_cube_with(surface);
 }
 
 OscillationFit fit_damped_oscillation(const std::vector<double>& t, const std::vector<double>& q,

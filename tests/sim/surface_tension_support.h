@@ -14,6 +14,10 @@ namespace tait::sim::testing {
 /// given surface tension model ("akinci", "becker_teschner") and coefficient.
 Scene zero_g_cube(const std::string& model, double coefficient);
 
+/// The same cube with material.surface_tension set to the JSON object `surface_tension` (e.g.
+/// {"model": "akinci", "sigma": 0.03}), or without the effect when it is empty.
+Scene zero_g_cube_with(const std::string& surface_tension);
+
 /// A fitted damped oscillation q(t) = a + exp(-beta t) (b cos(omega t) + c sin(omega t)).
 struct OscillationFit {
   double omega = 0; ///< rad/s

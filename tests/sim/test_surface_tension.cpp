@@ -22,6 +22,7 @@
 using namespace tait::sim;
 using tait::sim::testing::make_scene;
 using tait::sim::testing::zero_g_cube;
+using tait::sim::testing::zero_g_cube_with;
 
 namespace {
 
@@ -109,13 +110,7 @@ TEST(SurfaceTension, BeckerTeschnerPullsACubesOutlineIntoASphere) {
 // Without the effect the cube keeps its shape (nothing pulls it), and no surface tension term
 // is evaluated.
 TEST(SurfaceTension, AbsentEffectIsNeverComputedAndTheCubeStaysACube) {
-  const Scene scene =
-      make_scene(R"(["pressure", "viscosity"])",
-                 R"([{"box": {"min": [0.15, 0.15, 0.15], "max": [0.25, 0.25, 0.25]}}])",
-                 R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})",
-                 R"({"rest_density": 1000, "viscosity": 0.5, "speed_of_sound": 5})",
-                 R"(, "particle_spacing": 0.01, "gravity": [0, 0, 0])");
-  Solver solver(scene);
+  Solver solver(zero_g_cube_with(""));
   const double psi_start = sphericity(solver);
   solver.advance_to(0.5);
   EXPECT_NEAR(sphericity(solver), psi_start, 0.01);
@@ -126,24 +121,18 @@ TEST(SurfaceTension, AbsentEffectIsNeverComputedAndTheCubeStaysACube) {
 // The capillary limit dt <= 0.25 sqrt(rho0 h^3 / (2 pi sigma)) holds every step when surface
 // tension is on, binds when sigma is large, and is never applied when the effect is off.
 TEST(SurfaceTension, CapillaryStepLimitOnlyWhenOn) {
-  auto run = [](const std::string& effects, const std::string& surface) {
-    const Scene scene = make_scene(
-        effects, R"([{"box": {"min": [0.15, 0.15, 0.15], "max": [0.25, 0.25, 0.25]}}])",
-        R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})",
-        R"({"rest_density": 1000, "viscosity": 0.5, "speed_of_sound": 5)" + surface + "}",
-        R"(, "particle_spacing": 0.01, "gravity": [0, 0, 0])");
-    Solver solver(scene);
+  auto run = [](const std::string& surface) {
+    Solver solver(zero_g_cube_with(surface));
     const AdvanceReport report = solver.advance_to(0.02);
     return std::make_pair(report, solver.surface_tension_sigma());
   };
   const double h = 0.01; // smoothing length: support radius 2 dx, h = dx
-  const auto [off, sigma_off] = run(R"(["pressure", "viscosity"])", "");
+  const auto [off, sigma_off] = run("");
   EXPECT_EQ(sigma_off, 0.0);
   EXPECT_EQ(off.limits[static_cast<std::size_t>(StepLimit::capillary)], 0u);
   // gamma = 50 gives sigma ~ 120 N/m: the capillary limit (~2.9e-4 s) is below the CFL step
   // at rest (0.4 h / c = 8e-4 s), so it must bind.
-  const auto [on, sigma_on] = run(R"(["pressure", "viscosity", "surface_tension"])",
-                                  R"(, "surface_tension": {"model": "akinci", "coefficient": 50})");
+  const auto [on, sigma_on] = run(R"({"model": "akinci", "coefficient": 50})");
   ASSERT_GT(sigma_on, 0.0);
   const double limit = 0.25 * std::sqrt(1000 * h * h * h / (2 * kPi * sigma_on));
   EXPECT_LE(on.dt_max, limit * (1 + 1e-12));
@@ -193,14 +182,9 @@ TEST(SurfaceTension, TargetSigmaPicksTheCoefficientThatGivesIt) {
     const std::string model = "akinci";
     auto scene_with = [&](const std::string& key, double value) {
       char surface[200];
-      std::snprintf(surface, sizeof surface, R"(, "surface_tension": {"model": "%s", "%s": %.17g})",
-                    model.c_str(), key.c_str(), value);
-      return make_scene(R"(["pressure", "viscosity", "surface_tension"])",
-                        R"([{"box": {"min": [0.15, 0.15, 0.15], "max": [0.25, 0.25, 0.25]}}])",
-                        R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})",
-                        R"({"rest_density": 1000, "viscosity": 0.5, "speed_of_sound": 5)" +
-                            std::string(surface) + "}",
-                        R"(, "particle_spacing": 0.01, "gravity": [0, 0, 0])");
+      std::snprintf(surface, sizeof surface, R"({"model": "%s", "%s": %.17g})", model.c_str(),
+                    key.c_str(), value);
+      return zero_g_cube_with(surface);
     };
     Solver by_sigma(scene_with("sigma", 0.03));
     const double coefficient = by_sigma.surface_tension_coefficient();

@@ -44,7 +44,7 @@ if(TAIT_NATIVE)
   target_compile_options(tait_options INTERFACE -march=native)
 endif()
 
-add_subdirectory(sim/cache)
+add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(reconstruct)
 add_subdirectory(pipeline)

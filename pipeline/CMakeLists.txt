@@ -16,7 +16,7 @@ add_library(tait_pipeline STATIC
   study/study_reconstruct.cpp)
 target_include_directories(tait_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tait_pipeline
-  PUBLIC tait_cache tait_sim tait_reconstruct CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb
+  PUBLIC tait_core tait_sim tait_reconstruct CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb
   ZLIB::ZLIB
   PRIVATE tait_options)
 

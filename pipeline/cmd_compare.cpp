@@ -1,6 +1,6 @@
 // tait compare FRAME -o DIR: one frame reconstructed with the isotropic kernel, the anisotropic
 // kernel and OpenVDB's own particle surfacer at the same voxel size; the three meshes,
-// DIR/metrics.json, a printed table and DIR/preview.png (DESIGN.md, "Reports").
+// DIR/metrics.json, a printed table and DIR/preview.png (docs/pipeline.md, "Reports").
 #include <cmath>
 #include <cstdio>
 #include <filesystem>

@@ -2,7 +2,7 @@
 //                  [--frames A:B[:S]] [--particle-spacing DX] [--threads N] [--quiet] ...
 // IN is a cache folder, one cache frame or a PLY/VTK/XYZ point file. Writes DIR/frame_%05d.EXT
 // per cache frame (DIR/STEM.EXT for a point file), atomically, and DIR/report.json
-// (DESIGN.md, "Reports of the other commands"). A frame whose output exists and is newer than
+// (docs/reconstruction.md, "report.json"). A frame whose output exists and is newer than
 // its input is skipped unless --force. Frames run as a pipeline (read in order, mesh in parallel,
 // record as they finish) with at most --max-frames-in-flight frames in memory.
 #include <chrono>

@@ -1,6 +1,6 @@
 // tait simulate SCENE.json -o OUT [--threads N] [--frames N] [--quiet]
 // Runs the WCSPH solver (tait_sim) and writes OUT/cache/frame_%05d.vdb for every frame plus
-// OUT/cache/run.json (DESIGN.md, "The cache contract").
+// OUT/cache/run.json (docs/architecture.md, "The contracts").
 #include <chrono>
 #include <filesystem>
 #include <iostream>

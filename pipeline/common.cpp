@@ -10,8 +10,9 @@
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
 
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 #include "tait/errors.h"
+#include "tait/timing.h"
 
 namespace tait::cli {
 
@@ -46,10 +47,6 @@ int run_guarded(const std::function<int()>& body) {
 
 void write_json_atomically(const std::string& path, const nlohmann::json& document) {
   write_file_atomically(path, document.dump(2) + "\n");
-}
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 namespace {

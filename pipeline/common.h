@@ -13,6 +13,8 @@
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
+#include "tait/timing.h"
+
 namespace tait::cli {
 
 /// Options every command takes.
@@ -42,8 +44,8 @@ int run_guarded(const std::function<int()>& body);
 /// Writes a JSON document atomically, pretty-printed.
 void write_json_atomically(const std::string& path, const nlohmann::json& document);
 
-/// Seconds since `start` on the steady clock.
-double seconds_since(std::chrono::steady_clock::time_point start);
+/// Seconds since a point on the steady clock (tait/timing.h, shared by every stage).
+using tait::seconds_since;
 
 /// Progress of a long command. On a terminal (stderr is a TTY) it redraws one line with items
 /// done of total, rate, ETA and the current phase; otherwise it prints nothing until finish(),

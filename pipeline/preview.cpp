@@ -6,8 +6,9 @@
 #include <cmath>
 #include <limits>
 
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 #include "tait/errors.h"
+#include "tait/numbers.h"
 
 namespace tait::cli {
 namespace {
@@ -160,10 +161,10 @@ struct Camera {
 
 Camera frame_camera(const std::vector<PreviewMesh>& meshes, const PreviewSettings& settings,
                     int label_height) {
-  constexpr double kDegree = 3.14159265358979323846 / 180.0;
+  constexpr double kDegree = kRadiansPerDegree;
   const double az = settings.azimuth * kDegree, el = settings.elevation * kDegree;
   Camera camera;
-  // Looking from the viewer towards the scene; y is up (DESIGN.md axes).
+  // Looking from the viewer towards the scene; y is up (docs/architecture.md, units and axes).
   const Vec3 towards_viewer{std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az)};
   camera.forward = normalised(Vec3{-towards_viewer[0], -towards_viewer[1], -towards_viewer[2]});
   camera.right = normalised(cross(camera.forward, Vec3{0, 1, 0}));

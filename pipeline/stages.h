@@ -35,7 +35,8 @@ inline constexpr const char* kCheckpointFile = "checkpoint.tait";
 /// Frames `simulate_to_cache` will produce for `max_frames` (0 = all of the scene's).
 int frames_to_simulate(const sim::Scene& scene, int max_frames);
 
-/// One report.json "frames" entry (DESIGN.md keys plus seconds per phase).
+/// One report.json "frames" entry (the keys of docs/reconstruction.md, "report.json", plus seconds
+/// per phase).
 nlohmann::json mesh_frame_entry(const reconstruct::FrameOutcome& outcome);
 
 /// The whole DIR/report.json of a meshing batch; `spacing` (m, 0 = unknown) gives the voxel

@@ -22,6 +22,6 @@ target_include_directories(tait_reconstruct PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 # -fno-trapping-math lets the branch-free selects in those loops be if-converted.
 target_compile_options(tait_reconstruct PRIVATE -fopenmp-simd -fno-trapping-math)
 target_link_libraries(tait_reconstruct
-  PUBLIC tait_cache
+  PUBLIC tait_core
   PRIVATE tait_reconstruct_cgal OpenVDB::openvdb TBB::tbb Eigen3::Eigen assimp::assimp
           nlohmann_json::nlohmann_json tait_options)

@@ -11,7 +11,7 @@ function(tait_add_test name)
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 endfunction()
 
-add_subdirectory(cache)
+add_subdirectory(core)
 add_subdirectory(pipeline)
 foreach(suite sim reconstruct colliders bad_input hard_cases)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)

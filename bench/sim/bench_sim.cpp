@@ -10,8 +10,14 @@
 // rather than of the initial lattice.
 #include <benchmark/benchmark.h>
 
+#include <fstream>
+#include <functional>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include <tbb/global_control.h>
 
@@ -98,99 +104,82 @@ BENCHMARK(BM_CornerDamBreakDouble)
     ->MinTime(1.0);
 
 // What each effect costs: the same corner dam break at about 64k fluid particles on 2 threads,
-// first with only gravity and pressure, then with each effect added alone (wall friction, a
-// mesh collider and an open face need the walls, so their rows add them to the walls row; the
-// two surface tension rows add one model each).
-// The row's label names its effect set; compare items_per_second with the base row.
-enum EffectRow : int {
-  kBase,
-  kViscosity,
-  kArtificialViscosity,
-  kWalls,
-  kWallsFriction,
-  kWallsCollider,
-  kWallsOpenFace,
-  kEmitter,
-  kSurfaceAkinci,
-  kSurfaceBeckerTeschner,
-  kRowCount
+// first with only gravity and pressure, then one row per other effect of the effect table
+// (kEffectTable), each added with the effects it needs and its typical strength (the table's
+// example value of its material key), then the scene features (a mesh collider and an open face
+// need the walls, so their rows add them) and the second surface tension model. The row's label
+// names its effect set; compare items_per_second with the base row.
+struct EffectRow {
+  std::string label;
+  std::vector<std::string> effects;
+  std::vector<std::pair<std::string, std::string>> material; ///< key, JSON value
+  std::function<void(Scene&)> feature;                       ///< scene features beyond effects
 };
 
-void BM_EffectCost(benchmark::State& state) {
-  const int row = static_cast<int>(state.range(0));
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
-  Scene scene = scene_for(64, true, false);
-  scene.effects = EffectSet{};
-  scene.effects.add(Effect::gravity);
-  scene.effects.add(Effect::pressure);
-  scene.material.viscosity = 0;
-  const char* label = "gravity + pressure";
-  switch (row) {
-  case kViscosity:
-    scene.effects.add(Effect::viscosity);
-    scene.material.viscosity = 0.1; // the scene's own
-    label = "+ viscosity";
-    break;
-  case kArtificialViscosity:
-    scene.effects.add(Effect::artificial_viscosity);
-    scene.material.artificial_viscosity = 0.1; // a common alpha
-    label = "+ artificial_viscosity";
-    break;
-  case kWalls:
-    scene.effects.add(Effect::walls);
-    label = "+ walls";
-    break;
-  case kWallsFriction:
-    scene.effects.add(Effect::walls);
-    scene.effects.add(Effect::wall_friction);
-    scene.material.wall_friction = 0.1; // as sticky as the scene's viscosity
-    label = "+ walls + wall_friction";
-    break;
-  case kWallsCollider: {
-    scene.effects.add(Effect::walls);
-    ColliderSpec sphere;
-    sphere.mesh = std::string(TAIT_SOURCE_DIR) + "/data/meshes/sphere.obj";
-    sphere.translation = {0.8, 0.15, 0.8};
-    sphere.scale = 0.15;
-    scene.colliders.push_back(sphere);
-    label = "+ walls + mesh collider (sphere r = 0.15 m)";
-    break;
+std::vector<EffectRow> effect_rows() {
+  const std::vector<std::string> base = {"gravity", "pressure"};
+  std::vector<EffectRow> rows = {{"gravity + pressure", base, {}, {}}};
+  for (const EffectInfo& e : kEffectTable) {
+    if (e.effect == Effect::gravity || e.effect == Effect::pressure) continue;
+    EffectRow row{"+", base, {}, {}};
+    for (const EffectInfo& needed : kEffectTable)
+      if ((e.needs & effect_bit(needed.effect)) && needed.effect != Effect::pressure)
+        row.effects.push_back(needed.name), row.label += std::string(" ") + needed.name + " +";
+    row.effects.push_back(e.name);
+    row.label += std::string(" ") + e.name;
+    if (*e.parameter) row.material.emplace_back(e.parameter, e.example);
+    rows.push_back(row);
   }
-  case kWallsOpenFace:
-    scene.effects.add(Effect::walls);
-    scene.open_faces[1] = true; // x_max
-    label = "+ walls + open face (x_max)";
-    break;
-  case kEmitter: {
-    Emitter e;
-    e.shape = Emitter::Shape::circle;
-    e.center = {0.9, 0.7, 0.9};
-    e.radius = 0.05;
-    e.velocity = {0, -2, 0};
-    e.end = 10;
-    e.max_particles = 100000;
-    scene.emitters.push_back(e);
-    label = "+ emitter (r = 5 cm, 2 m/s)";
-    break;
-  }
+  const std::vector<std::string> walls = {"gravity", "pressure", "walls"};
+  rows.push_back({"+ walls + mesh collider (sphere r = 0.15 m)", walls, {}, [](Scene& scene) {
+                    ColliderSpec sphere;
+                    sphere.mesh = std::string(TAIT_SOURCE_DIR) + "/data/meshes/sphere.obj";
+                    sphere.translation = {0.8, 0.15, 0.8};
+                    sphere.scale = 0.15;
+                    scene.colliders.push_back(sphere);
+                  }});
+  rows.push_back({"+ walls + open face (x_max)", walls, {}, [](Scene& scene) {
+                    scene.open_faces[1] = true; // x_max
+                  }});
+  rows.push_back({"+ emitter (r = 5 cm, 2 m/s)", base, {}, [](Scene& scene) {
+                    Emitter e;
+                    e.shape = Emitter::Shape::circle;
+                    e.center = {0.9, 0.7, 0.9};
+                    e.radius = 0.05;
+                    e.velocity = {0, -2, 0};
+                    e.end = 10;
+                    e.max_particles = 100000;
+                    scene.emitters.push_back(e);
+                  }});
   // The coefficient changes the forces, not the work per step (the capillary step limit is
-  // not what is timed here): water-like values.
-  case kSurfaceAkinci:
-    scene.effects.add(Effect::surface_tension);
-    scene.material.surface_tension_model = SurfaceTensionModel::akinci;
-    scene.material.surface_tension = 0.05;
-    label = "+ surface_tension (akinci)";
-    break;
-  case kSurfaceBeckerTeschner:
-    scene.effects.add(Effect::surface_tension);
-    scene.material.surface_tension_model = SurfaceTensionModel::becker_teschner;
-    scene.material.surface_tension = 2e-3;
-    label = "+ surface_tension (becker_teschner)";
-    break;
-  default:
-    break;
-  }
-  Solver solver(scene);
+  // not what is timed here): a water-like value.
+  rows.push_back({"+ surface_tension (becker_teschner)",
+                  {"gravity", "pressure", "surface_tension"},
+                  {{"surface_tension", R"({"model": "becker_teschner", "coefficient": 2e-3})"}},
+                  {}});
+  return rows;
+}
+
+// The corner dam break at 64k with the row's effects and material keys, through the scene
+// parser (so a row is what a scene file with those keys gives).
+Scene effect_row_scene(const EffectRow& row) {
+  const std::string file = std::string(TAIT_SOURCE_DIR) + "/data/scenes/corner_dam_break.json";
+  std::ifstream in(file);
+  nlohmann::json doc = nlohmann::json::parse(in);
+  doc["particle_spacing"] = spacing_for(64);
+  doc["effects"] = row.effects;
+  doc["material"].erase("viscosity");
+  for (const auto& [key, value] : row.material)
+    doc["material"][key] = nlohmann::json::parse(value);
+  Scene scene = parse_scene(doc.dump(), file);
+  if (row.feature) row.feature(scene);
+  return scene;
+}
+
+void BM_EffectCost(benchmark::State& state) {
+  const EffectRow row = effect_rows()[static_cast<std::size_t>(state.range(0))];
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+  Solver solver(effect_row_scene(row));
   solver.advance_to(kWarmupSeconds);
   std::uint64_t particle_steps = 0;
   for (auto _ : state) {
@@ -200,12 +189,12 @@ void BM_EffectCost(benchmark::State& state) {
     }
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(particle_steps));
-  state.SetLabel(label);
+  state.SetLabel(row.label);
   state.counters["fluid"] = double(solver.fluid_count());
   state.counters["boundary"] = double(solver.boundary_count());
 }
 BENCHMARK(BM_EffectCost)
-    ->DenseRange(0, kRowCount - 1)
+    ->DenseRange(0, static_cast<int>(effect_rows().size()) - 1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(1.0);

@@ -1,4 +1,4 @@
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 
 #include <fcntl.h>
 #include <unistd.h>

@@ -19,7 +19,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 
 namespace tait::cache {
 namespace {
@@ -27,7 +27,8 @@ namespace {
 namespace fs = std::filesystem;
 namespace vp = openvdb::points;
 
-// Metadata keys (DESIGN.md cache contract). Part of the format: renaming one is a version bump.
+// Metadata keys (docs/architecture.md, "The contracts"). Part of the format: renaming one is a
+// version bump.
 constexpr const char* kKeyMagic = "tait_format";
 constexpr const char* kKeyVersion = "tait_format_version";
 constexpr const char* kKeyFrame = "frame";

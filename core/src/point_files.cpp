@@ -13,7 +13,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 
 namespace tait::cache {
 namespace {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 
 namespace tait::study {
 

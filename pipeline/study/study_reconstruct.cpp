@@ -37,17 +37,19 @@
 #include <tbb/task_arena.h>
 
 #include "tait/cache/frame.h"
+#include "tait/cache/lattice.h"
 #include "tait/errors.h"
+#include "tait/numbers.h"
 #include "tait/reconstruct/openvdb_surfacer.h"
 #include "tait/reconstruct/reconstruct.h"
 #include "tait/sim/run.h"
 #include "tait/sim/scene.h"
+#include "tait/timing.h"
 
 namespace tait::study {
 namespace {
 
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
 using cache::ParticleFrame;
 using reconstruct::ReconstructionSettings;
 using reconstruct::SurfaceResult;
@@ -143,58 +145,10 @@ const std::vector<std::string> kColumns = {"shape",
                                            "detail"};
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kPi = 3.14159265358979323846;
 
 // --- inputs --------------------------------------------------------------------------------------
 
 /// An empty frame with the metadata of spacing dx (mass rho0 dx^3).
-ParticleFrame empty_frame(double dx) {
-  ParticleFrame f;
-  f.meta.particle_spacing = dx;
-  f.meta.rest_density = kRho0;
-  f.meta.particle_mass = kRho0 * dx * dx * dx;
-  f.meta.support_radius = 2.0 * dx;
-  f.meta.kernel = "cubic_spline";
-  f.meta.scene_name = "study";
-  return f;
-}
-
-/// Appends a particle at rest with the rest density.
-void add_particle(ParticleFrame& f, const std::array<double, 3>& x) {
-  f.position.push_back(x);
-  f.velocity.push_back({0.0f, 0.0f, 0.0f});
-  f.density.push_back(static_cast<float>(kRho0));
-  f.pressure.push_back(0.0f);
-  f.id.push_back(static_cast<std::int32_t>(f.id.size()));
-}
-
-/// Cubic-lattice points within `radius` spacings of `centre` (m).
-ParticleFrame lattice_sphere(double dx, double radius, const std::array<double, 3>& centre) {
-  ParticleFrame f = empty_frame(dx);
-  const int n = static_cast<int>(std::ceil(radius)) + 1;
-  for (int i = -n; i <= n; ++i)
-    for (int j = -n; j <= n; ++j)
-      for (int k = -n; k <= n; ++k)
-        if (double(i) * i + double(j) * j + double(k) * k <= radius * radius)
-          add_particle(f, {centre[0] + i * dx, centre[1] + j * dx, centre[2] + k * dx});
-  return f;
-}
-
-/// nx x ny x nz lattice particles at (i + 1/2) dx, each coordinate jittered by +-jitter spacings:
-/// they fill the box [0, n dx] per axis.
-ParticleFrame jittered_box(double dx, const std::array<int, 3>& n, double jitter, unsigned seed) {
-  ParticleFrame f = empty_frame(dx);
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-jitter, jitter);
-  for (int i = 0; i < n[0]; ++i)
-    for (int j = 0; j < n[1]; ++j)
-      for (int k = 0; k < n[2]; ++k) {
-        const double a = u(rng), b = u(rng), c = u(rng);
-        add_particle(f, {(i + 0.5 + a) * dx, (j + 0.5 + b) * dx, (k + 0.5 + c) * dx});
-      }
-  return f;
-}
-
 /// Looks for data/scenes/NAME: in the source tree when the settings name one, else in every
 /// folder above the executable and above the working directory (a build tree inside the
 /// repository, or the repository itself). Throws RunError when it is nowhere.
@@ -263,7 +217,7 @@ ParticleFrame dam_break_frame(const StudySettings& settings, double spacing) {
     std::ostringstream s;
     s << "reconstruction: simulated the dam-break frame " << frame_index << " ("
       << result.fluid_particles << " particles, t = " << wanted->meta.time << " s) in "
-      << std::chrono::duration<double>(Clock::now() - start).count() << " s -> " << frame_path;
+      << seconds_since(start) << " s -> " << frame_path;
     log(s.str());
   }
   return std::move(*wanted);
@@ -463,7 +417,8 @@ Shape sphere_shape(bool quick) {
   const std::array<double, 3> centre{kSphereCentre[0] * dx, kSphereCentre[1] * dx,
                                      kSphereCentre[2] * dx};
   s.name = "sphere";
-  s.frame = lattice_sphere(dx, radius, centre);
+  s.frame = cache::lattice_sphere(dx, radius, centre, kRho0);
+  s.frame.meta.scene_name = "study";
   s.dx = dx;
   s.reference_volume = s.frame.size() * dx * dx * dx; // N m / rho0
   // The sphere of the particles' volume (for a lattice ball its radius is within ~1% of R).
@@ -487,7 +442,8 @@ Shape box_shape(bool quick) {
   const std::array<int, 3> n = quick ? kBoxQuick : kBoxFull;
   const double dx = kSpacing;
   s.name = "box";
-  s.frame = jittered_box(dx, n, kBoxJitter, kBoxSeed);
+  s.frame = cache::jittered_box(dx, n, kBoxJitter, kBoxSeed, kRho0);
+  s.frame.meta.scene_name = "study";
   s.dx = dx;
   const std::array<double, 3> lo{0.0, 0.0, 0.0};
   const std::array<double, 3> hi{n[0] * dx, n[1] * dx, n[2] * dx};
@@ -561,7 +517,7 @@ Measured measure(const Shape& shape, const Method& method, double voxel) {
       if (method.smoothing == "off") s.lambda = 0.0; // no Laplacian smoothing of centres (eq. 6)
       result = reconstruct::reconstruct_surface(shape.frame, s);
     }
-    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    const double seconds = seconds_since(start);
     ++m.repeats;
     if (r == 0) {
       m.seconds = seconds;

@@ -22,6 +22,7 @@
 #include "tait/errors.h"
 #include "tait/sim/scene.h"
 #include "tait/sim/solver.h"
+#include "tait/timing.h"
 
 namespace tait::study {
 
@@ -112,10 +113,6 @@ SolverPlan make_plan(bool quick) {
 }
 
 // ---- Helpers --------------------------------------------------------------------------------
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 std::string read_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -20,7 +20,7 @@
 #include <assimp/scene.h>
 #include <nlohmann/json.hpp>
 
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 #include "tait/errors.h"
 #include "tait/reconstruct/mesh_info.h"
 

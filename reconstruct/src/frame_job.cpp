@@ -8,15 +8,10 @@
 #include "tait/cache/frame.h"
 #include "tait/cache/point_files.h"
 #include "tait/errors.h"
+#include "tait/timing.h"
 
 namespace tait::reconstruct {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 std::string lower_extension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
@@ -82,13 +77,13 @@ FrameOutcome mesh_particles(const FrameJob& job, const cache::ParticleFrame& fra
   }
   const auto t = Clock::now();
   export_mesh(job.output, result.mesh, job.format);
-  outcome.write_seconds = since(t);
+  outcome.write_seconds = seconds_since(t);
 
   outcome.active_voxels = result.active_voxels;
   outcome.metrics = result.metrics;
   outcome.seconds = result.seconds;
   outcome.warnings = result.warnings;
-  outcome.wall_seconds = read_seconds + since(start);
+  outcome.wall_seconds = read_seconds + seconds_since(start);
   return outcome;
 }
 
@@ -96,7 +91,7 @@ FrameOutcome run_frame_job(const FrameJob& job, const ReconstructionSettings& se
                            const PointFileDefaults& defaults) {
   const auto t = Clock::now();
   const cache::ParticleFrame frame = load_particles(job.input, defaults);
-  return mesh_particles(job, frame, settings, since(t));
+  return mesh_particles(job, frame, settings, seconds_since(t));
 }
 
 } // namespace tait::reconstruct

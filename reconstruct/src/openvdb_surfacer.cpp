@@ -12,15 +12,10 @@
 
 #include "polygons.h"
 #include "tait/errors.h"
+#include "tait/timing.h"
 
 namespace tait::reconstruct {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
 
 // Particles in local coordinates (relative to a voxel-aligned origin near the particles), so
 // float mesh positions keep their precision far from the world origin.

@@ -1,6 +1,7 @@
 // reconstruct_surface: particles -> kernels -> sparse colour field -> c = 1/2 mesh -> clean-up ->
 // vertex normals (grad c) and velocities.
 #include "tait/reconstruct/reconstruct.h"
+#include "tait/numbers.h"
 
 #include <algorithm>
 #include <chrono>
@@ -23,20 +24,20 @@
 #include "cgal_mesh.h"
 #include "field.h"
 #include "polygons.h"
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 #include "tait/errors.h"
+#include "tait/timing.h"
 
 namespace tait::reconstruct {
 namespace {
 
 using detail::Vec3f;
-using Clock = std::chrono::steady_clock;
 
 /// The colour-field isovalue: the lecture's surface c(x) = 1/2.
 constexpr double kIsoValue = 0.5;
 /// Normalisation of the poly6 shape (1 - q^2)^3 over the unit ball: 315 / (64 pi)
 /// (Mueller, Charypar & Gross 2003, eq. 20).
-constexpr double kPoly6Sigma = 315.0 / (64.0 * 3.14159265358979323846);
+constexpr double kPoly6Sigma = 315.0 / (64.0 * kPi);
 /// Voxel margin added around the particles when choosing the local anchor (one leaf).
 constexpr long long kAnchorMargin = 8;
 /// A covariance whose largest eigenvalue is below this fraction of the full-neighbourhood one
@@ -97,10 +98,6 @@ double effective_support(const ReconstructionSettings& s) {
 double effective_voxel(const ReconstructionSettings& s) {
   if (s.voxel_size > 0.0) return s.voxel_size;
   return s.kernel == "aniso" ? kAnisoVoxel : kIsoVoxel;
-}
-
-double seconds(Clock::time_point since) {
-  return std::chrono::duration<double>(Clock::now() - since).count();
 }
 
 /// Weight of the Yu & Turk neighbourhood, w = 1 - (d / r)^3 inside r (Yu & Turk 2010, eq. 5).
@@ -793,11 +790,11 @@ SurfaceResult reconstruct_surface(const cache::ParticleFrame& frame,
   if (n == 0) {
     result.warnings.push_back("empty mesh: the frame has no particles");
     result.metrics = compute_metrics(result.mesh);
-    result.seconds.total = seconds(start);
+    result.seconds.total = seconds_since(start);
     return result;
   }
   const std::vector<float> volume = particle_volumes(frame, s, p, result.warnings);
-  result.seconds.neighbours = seconds(phase);
+  result.seconds.neighbours = seconds_since(phase);
 
   // Kernels.
   phase = Clock::now();
@@ -825,13 +822,13 @@ SurfaceResult reconstruct_surface(const cache::ParticleFrame& frame,
   } else {
     result.anisotropic_particles = set_anisotropic(kernels, s, p, volume);
   }
-  result.seconds.anisotropy = seconds(phase);
+  result.seconds.anisotropy = seconds_since(phase);
 
   // Colour field.
   phase = Clock::now();
   detail::Field field = detail::rasterise(kernels);
   result.active_voxels = field.active_voxels;
-  result.seconds.field = seconds(phase);
+  result.seconds.field = seconds_since(phase);
 
   // Isosurface.
   phase = Clock::now();
@@ -846,7 +843,7 @@ SurfaceResult reconstruct_surface(const cache::ParticleFrame& frame,
       mesh.positions[i] = {points[i][0], points[i][1], points[i][2]};
     detail::append_outward_triangles(points, quads, tris, mesh);
   }
-  result.seconds.mesh = seconds(phase);
+  result.seconds.mesh = seconds_since(phase);
 
   // Clean-up (positions still in local voxel units).
   phase = Clock::now();
@@ -884,7 +881,7 @@ SurfaceResult reconstruct_surface(const cache::ParticleFrame& frame,
     cgal::decimate(mesh, s.decimation_ratio, s.decimation_error / effective_voxel(s));
     have_metrics = false;
   }
-  result.seconds.cleanup = seconds(phase);
+  result.seconds.cleanup = seconds_since(phase);
 
   // Vertex normals from grad c and velocities, sampled trilinearly in the local grid.
   phase = Clock::now();
@@ -949,7 +946,7 @@ SurfaceResult reconstruct_surface(const cache::ParticleFrame& frame,
   for (auto& x : mesh.positions)
     for (int a = 0; a < 3; ++a)
       x[a] = (x[a] + static_cast<double>(p.anchor[a])) * p.voxel;
-  result.seconds.attributes = seconds(phase);
+  result.seconds.attributes = seconds_since(phase);
 
   if (!s.field_path.empty()) {
     openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(p.voxel);
@@ -975,7 +972,7 @@ SurfaceResult reconstruct_surface(const cache::ParticleFrame& frame,
   if (mesh.triangles.empty())
     result.warnings.push_back("empty mesh: the colour field never reaches 1/2 (too few or too "
                               "sparse particles)");
-  result.seconds.total = seconds(start);
+  result.seconds.total = seconds_since(start);
   return result;
 }
 

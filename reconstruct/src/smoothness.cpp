@@ -3,6 +3,7 @@
 #include <cmath>
 #include <unordered_map>
 
+#include "tait/numbers.h"
 #include "tait/reconstruct/compare.h"
 
 namespace tait::reconstruct {
@@ -75,7 +76,6 @@ Smoothness surface_smoothness(const TriangleMesh& mesh) {
   Smoothness s;
   s.interior_edges = used;
   if (used > 0) {
-    constexpr double kDegreesPerRadian = 180.0 / 3.14159265358979323846;
     s.dihedral_rms_degrees = std::sqrt(angle_squares / used) * kDegreesPerRadian;
     s.normal_change_per_metre = std::sqrt(rate_squares / used);
   }

@@ -8,5 +8,5 @@ add_library(tait_colliders STATIC
 target_include_directories(tait_colliders PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(tait_colliders
-  PUBLIC tait_cache
+  PUBLIC tait_core
   PRIVATE assimp::assimp CGAL::CGAL OpenVDB::openvdb TBB::tbb tait_options)

@@ -4,7 +4,7 @@
 namespace tait::sim {
 
 std::unique_ptr<Solver::Impl> make_solver_double(const Scene& scene, InitialState state) {
-  return std::make_unique<SolverCore<double>>(scene, std::move(state));
+  return std::make_unique<SolverImpl<double>>(scene, std::move(state));
 }
 
 } // namespace tait::sim

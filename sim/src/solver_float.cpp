@@ -4,7 +4,7 @@
 namespace tait::sim {
 
 std::unique_ptr<Solver::Impl> make_solver_float(const Scene& scene, InitialState state) {
-  return std::make_unique<SolverCore<float>>(scene, std::move(state));
+  return std::make_unique<SolverImpl<float>>(scene, std::move(state));
 }
 
 } // namespace tait::sim

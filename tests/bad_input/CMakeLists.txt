@@ -2,10 +2,10 @@
 # exit status, the one-line message and that no output was created, changed or left partial.
 tait_add_test(test_bad_input
   SOURCES test_bad_scene.cpp test_bad_files.cpp test_bad_output.cpp
-  LIBS tait_cache OpenVDB::openvdb TBB::tbb)
+  LIBS tait_core OpenVDB::openvdb TBB::tbb)
 add_dependencies(test_bad_input tait)
 target_include_directories(test_bad_input PRIVATE
-  ${PROJECT_SOURCE_DIR}/tests/cache ${PROJECT_SOURCE_DIR}/tests/pipeline)
+  ${PROJECT_SOURCE_DIR}/tests/core ${PROJECT_SOURCE_DIR}/tests/pipeline)
 
 # A short libFuzzer run of every fuzz target (scene parser, cache reader, point-file readers):
 # scripts/fuzz configures and builds them with clang in build/fuzz (sanitizers on) and runs each

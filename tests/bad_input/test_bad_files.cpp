@@ -13,7 +13,7 @@
 #include <openvdb/points/PointDataGrid.h>
 
 #include "bad_input_support.h"
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 #include "tait/cache/point_files.h"
 
 namespace tait {

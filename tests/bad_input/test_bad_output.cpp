@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "bad_input_support.h"
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 
 namespace tait {
 namespace {

@@ -15,6 +15,7 @@
 
 #include "tait/colliders/collider.h"
 #include "tait/errors.h"
+#include "tait/numbers.h"
 
 namespace {
 
@@ -26,7 +27,7 @@ using tait::colliders::SignedDistanceField;
 using tait::colliders::SolidTest;
 using Vec3 = std::array<double, 3>;
 
-constexpr double kPi = 3.14159265358979323846;
+using tait::kPi;
 
 std::string mesh_path(const std::string& name) {
   return std::string(TAIT_SOURCE_DIR) + "/data/meshes/" + name;

@@ -11,7 +11,7 @@
 #include <openvdb/openvdb.h>
 #include <tbb/global_control.h>
 
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 #include "tait/cache/frame.h"
 #include "test_support.h"
 

@@ -5,7 +5,7 @@
 #include <cstring>
 #include <fstream>
 
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 #include "tait/cache/point_files.h"
 #include "test_support.h"
 

@@ -2,7 +2,7 @@
 # output. The solver cases are added here by the lead; reconstruction cases are below.
 tait_add_test(test_hard_reconstruct
   SOURCES test_hard_reconstruct.cpp
-  LIBS tait_reconstruct tait_cache)
+  LIBS tait_reconstruct tait_core)
 target_include_directories(test_hard_reconstruct PRIVATE ${PROJECT_SOURCE_DIR}/tests/reconstruct)
 # Solver cases (test_hard_sim.cpp; the deep column, minutes long, in the slow suite).
 tait_add_test(test_hard_sim SOURCES test_hard_sim.cpp LIBS tait_sim)

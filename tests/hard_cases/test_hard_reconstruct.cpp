@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "support.h"
+#include "tait/numbers.h"
 #include "tait/reconstruct/reconstruct.h"
 
 namespace tait::reconstruct {
@@ -82,7 +83,7 @@ TEST_P(HardReconstruct, ThinSheets) {
     EXPECT_GT(o.result.metrics.triangles, 0u) << o.what << ": a sheet of fluid vanished";
   }
   cache::ParticleFrame tilted = empty_frame(kDx);
-  const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
+  const double c = std::cos(tait::kPi / 6), s = std::sin(tait::kPi / 6);
   for (int i = 0; i < 24; ++i)
     for (int k = 0; k < 24; ++k)
       add(tilted, {i * kDx * c, i * kDx * s, k * kDx});

@@ -1,9 +1,9 @@
-// The command-line contract (DESIGN.md): help, exit statuses, one-line errors, info and
-// export-particles on caches the tests write.
+// The command-line contract (docs/architecture.md, docs/pipeline.md): help, exit statuses, one-line
+// errors, info and export-particles on caches the tests write.
 #include <gtest/gtest.h>
 
 #include "run_command.h"
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 #include "tait/cache/point_files.h"
 #include "test_support.h"
 

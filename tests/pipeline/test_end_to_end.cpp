@@ -2,12 +2,13 @@
 // a reconstruction batch, frame selection. Reports are checked against the files they describe.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 
 #include <nlohmann/json.hpp>
 
 #include "run_command.h"
-#include "tait/cache/atomic_file.h"
+#include "tait/atomic_file.h"
 #include "tait/cache/frame.h"
 #include "tait/reconstruct/mesh_info.h"
 #include "test_support.h"
@@ -218,6 +219,25 @@ TEST_F(EndToEnd, KilledSimulationResumesToBitIdenticalCaches) {
   EXPECT_EQ(result.status, 2);
   EXPECT_NE(result.err.find("checkpoint.tait"), std::string::npos) << result.err;
   EXPECT_NE(result.err.find("scene"), std::string::npos) << result.err;
+}
+
+// A checkpoint written by the build before the solver-core redesign (tests/data/checkpoints:
+// the memcpy'd format "tait-checkpoint-2") is refused by --resume with one line naming its format
+// and what to do, exit 2, and nothing in the output folder is touched.
+TEST_F(EndToEnd, ResumeRefusesACheckpointOfAnOlderFormatByName) {
+  const std::string data = std::string(TAIT_SOURCE_DIR) + "/tests/data/checkpoints";
+  const fs::path out = dir_->file("old_checkpoint");
+  fs::create_directories(out / "cache");
+  fs::copy_file(data + "/format2.tait", out / "cache" / "checkpoint.tait");
+  const auto result =
+      run_tait("simulate '" + data + "/tiny_scene.json' -o '" + out.string() + "' --resume --quiet",
+               dir_->path().string());
+  EXPECT_EQ(result.status, 2) << result.err;
+  EXPECT_NE(result.err.find("checkpoint.tait"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("tait-checkpoint-2"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("rerun without --resume"), std::string::npos) << result.err;
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+  EXPECT_TRUE(files_in(out / "cache", ".vdb").empty());
 }
 
 TEST_F(EndToEnd, RunSimulatesAndReconstructsAsTheSceneSays) {

@@ -6,6 +6,8 @@
 
 #include <cmath>
 
+#include "tait/numbers.h"
+
 #include "preview.h"
 #include "run_command.h"
 #include "test_support.h"
@@ -16,7 +18,7 @@ namespace {
 cli::PreviewMesh uv_sphere(float radius, int rings, int segments) {
   cli::PreviewMesh mesh;
   mesh.label = "sphere";
-  const float pi = 3.14159265f;
+  const float pi = tait::pi_v<float>;
   for (int r = 0; r <= rings; ++r)
     for (int s = 0; s < segments; ++s) {
       const float theta = pi * r / rings, phi = 2 * pi * s / segments;

@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "tait/cache/frame.h"
+#include "tait/cache/lattice.h"
+#include "tait/numbers.h"
 #include "tait/reconstruct/mesh.h"
 
 namespace tait::reconstruct::test {
@@ -17,57 +19,37 @@ inline constexpr double kRho0 = 1000.0;
 
 /// An empty frame with metadata for spacing dx (mass = rho0 dx^3).
 inline cache::ParticleFrame empty_frame(double dx) {
-  cache::ParticleFrame f;
-  f.meta.particle_spacing = dx;
-  f.meta.rest_density = kRho0;
-  f.meta.particle_mass = kRho0 * dx * dx * dx;
-  f.meta.support_radius = 2.0 * dx;
-  f.meta.kernel = "cubic_spline";
-  return f;
+  return cache::lattice_frame(dx, kRho0);
 }
 
 /// Appends a particle with velocity v and the rest density.
 inline void add(cache::ParticleFrame& f, std::array<double, 3> x,
                 std::array<float, 3> v = {0.0f, 0.0f, 0.0f}) {
-  f.position.push_back(x);
-  f.velocity.push_back(v);
-  f.density.push_back(static_cast<float>(kRho0));
-  f.pressure.push_back(0.0f);
-  f.id.push_back(static_cast<std::int32_t>(f.id.size()));
+  cache::add_lattice_particle(f, x, v);
 }
 
-/// Cubic-lattice points within `radius` spacings of `centre` (m), spacing dx (m); velocity is a
-/// rigid rotation about y (so interpolated velocities can be checked).
+/// Cubic-lattice points within `radius` spacings of `centre` (m), spacing dx (m)
+/// (cache::lattice_sphere); velocity is a rigid rotation about y, v = (k, 0, -i) for the point
+/// (i, j, k) dx + centre, so interpolated velocities can be checked.
 inline cache::ParticleFrame lattice_sphere(double dx, double radius, std::array<double, 3> centre) {
-  cache::ParticleFrame f = empty_frame(dx);
-  const int n = static_cast<int>(std::ceil(radius)) + 1;
-  for (int i = -n; i <= n; ++i)
-    for (int j = -n; j <= n; ++j)
-      for (int k = -n; k <= n; ++k)
-        if (double(i) * i + double(j) * j + double(k) * k <= radius * radius)
-          add(f, {centre[0] + i * dx, centre[1] + j * dx, centre[2] + k * dx},
-              {static_cast<float>(k), 0.0f, static_cast<float>(-i)});
+  cache::ParticleFrame f = cache::lattice_sphere(dx, radius, centre, kRho0);
+  for (std::size_t p = 0; p < f.size(); ++p) {
+    const double i = std::round((f.position[p][0] - centre[0]) / dx);
+    const double k = std::round((f.position[p][2] - centre[2]) / dx);
+    f.velocity[p] = {static_cast<float>(k), 0.0f, static_cast<float>(-i)};
+  }
   return f;
 }
 
 /// An nx x ny x nz block of lattice particles jittered uniformly by +-jitter spacings (fixed seed).
 inline cache::ParticleFrame jittered_box(double dx, int nx, int ny, int nz, double jitter,
                                          unsigned seed) {
-  cache::ParticleFrame f = empty_frame(dx);
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-jitter, jitter);
-  for (int i = 0; i < nx; ++i)
-    for (int j = 0; j < ny; ++j)
-      for (int k = 0; k < nz; ++k) {
-        const double a = u(rng), b = u(rng), c = u(rng);
-        add(f, {(i + 0.5 + a) * dx, (j + 0.5 + b) * dx, (k + 0.5 + c) * dx});
-      }
-  return f;
+  return cache::jittered_box(dx, {nx, ny, nz}, jitter, seed, kRho0);
 }
 
 /// Volume-equivalent radius of n particles of volume dx^3, in units of dx.
 inline double equivalent_radius(std::size_t n) {
-  return std::cbrt(3.0 * static_cast<double>(n) / (4.0 * 3.14159265358979323846));
+  return std::cbrt(3.0 * static_cast<double>(n) / (4.0 * tait::kPi));
 }
 
 /// RMS of |x - centre| - radius over the vertices, m.

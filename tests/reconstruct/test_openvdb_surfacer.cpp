@@ -3,28 +3,14 @@
 
 #include <cmath>
 
+#include "tait/cache/lattice.h"
+#include "tait/numbers.h"
 #include "tait/reconstruct/openvdb_surfacer.h"
 
 namespace tait::reconstruct {
 namespace {
 
-cache::ParticleFrame lattice_sphere(double spacing, double radius_in_spacings,
-                                    std::array<double, 3> centre) {
-  cache::ParticleFrame frame;
-  const int n = static_cast<int>(std::ceil(radius_in_spacings)) + 1;
-  for (int k = -n; k <= n; ++k)
-    for (int j = -n; j <= n; ++j)
-      for (int i = -n; i <= n; ++i)
-        if (i * i + j * j + k * k <= radius_in_spacings * radius_in_spacings) {
-          frame.position.push_back(
-              {centre[0] + i * spacing, centre[1] + j * spacing, centre[2] + k * spacing});
-          frame.id.push_back(static_cast<std::int32_t>(frame.id.size()));
-        }
-  frame.meta.particle_spacing = spacing;
-  frame.meta.rest_density = 1000.0;
-  frame.meta.particle_mass = 1000.0 * spacing * spacing * spacing;
-  return frame;
-}
+using cache::lattice_sphere;
 
 TEST(OpenVdbSurfacer, LatticeSphereIsClosedOutwardAndNearTheParticleVolume) {
   const double dx = 0.01, radius = 12.0;
@@ -44,7 +30,7 @@ TEST(OpenVdbSurfacer, LatticeSphereIsClosedOutwardAndNearTheParticleVolume) {
     outermost =
         std::max(outermost, std::hypot(p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]));
   const double r = OpenVdbSurfacerSettings{}.radius * dx;
-  const double ball = 4.0 / 3.0 * 3.14159265358979 * std::pow(outermost + r, 3);
+  const double ball = 4.0 / 3.0 * tait::kPi * std::pow(outermost + r, 3);
   EXPECT_GT(result.metrics.volume, particle_volume);
   EXPECT_LT(result.metrics.volume, ball);
   // Gradient normals agree with the faces around each vertex (area-weighted face normals).

@@ -6,13 +6,15 @@
 #include <limits>
 #include <random>
 
+#include "tait/numbers.h"
+
 #include "test_helpers.h"
 
 namespace tait::sim::testing {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using tait::kPi;
 constexpr double kRho0 = 1000.0; // kg/m^3, water
 constexpr double kStrain = 0.1;  // amplitude of the mode-2 strain the droplet is started with
 

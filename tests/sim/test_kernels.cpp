@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "tait/numbers.h"
 #include "tait/sim/kernels.h"
 
 using namespace tait::sim;
@@ -85,7 +86,7 @@ TEST(Kernels, ViscosityKernelIsNormalised) {
     const double r = (i + 0.5) * kH / n;
     sum += kernel.value(r * r, r) * r * r;
   }
-  EXPECT_NEAR(4 * M_PI * sum * kH / n, 1.0, 1e-6);
+  EXPECT_NEAR(4 * tait::kPi * sum * kH / n, 1.0, 1e-6);
 }
 
 TEST(Kernels, ZeroBeyondSupportAndMonotone) {

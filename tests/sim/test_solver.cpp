@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
 #include <vector>
@@ -434,6 +436,45 @@ TEST(Solver, CheckpointAfterParticlesLeftContinuesBitIdentically) {
   Solver c(scene);
   EXPECT_THROW(c.restore(damaged), tait::InputError);
   EXPECT_EQ(c.fluid_count(), sampled); // unchanged
+}
+
+// The checkpoint format is named after its layout, and a checkpoint of another format (the
+// memcpy'd one the build before the solver-core redesign wrote, or a layout this build does not
+// know) is refused naming it; the solver is unchanged then.
+TEST(Solver, CheckpointOfAnotherFormatIsRefusedByName) {
+  const std::string& format = checkpoint_format();
+  ASSERT_EQ(format.size(), std::string("tait-checkpoint-").size() + 16) << format;
+  EXPECT_EQ(format.rfind("tait-checkpoint-", 0), 0u) << format;
+  EXPECT_EQ(format.find_first_not_of("0123456789abcdef", 16), std::string::npos) << format;
+
+  const Scene scene =
+      load_scene(std::string(TAIT_SOURCE_DIR) + "/tests/data/checkpoints/tiny_scene.json");
+  // The state bytes of the old build's checkpoint file follow its one-line header.
+  std::ifstream in(std::string(TAIT_SOURCE_DIR) + "/tests/data/checkpoints/format2.tait",
+                   std::ios::binary);
+  const std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<char> legacy(file.begin() + file.find('\n') + 1, file.end());
+  Solver solver(scene);
+  const std::vector<Vec3> before = solver.positions();
+  try {
+    solver.restore(legacy);
+    FAIL() << "an old checkpoint was accepted";
+  } catch (const tait::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("tait-checkpoint-2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("rerun without --resume"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(solver.positions(), before);
+
+  // This build's own checkpoint with another layout digest (bytes 8-15, after the magic).
+  std::vector<char> other = solver.checkpoint();
+  other[8] = static_cast<char>(other[8] ^ 0x5a);
+  try {
+    solver.restore(other);
+    FAIL() << "a checkpoint of another layout was accepted";
+  } catch (const tait::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(format), std::string::npos) << e.what();
+  }
+  solver.restore(solver.checkpoint()); // its own is fine
 }
 
 namespace {

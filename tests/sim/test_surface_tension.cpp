@@ -14,6 +14,7 @@
 
 #include "surface_tension_support.h"
 #include "tait/cache/frame.h"
+#include "tait/numbers.h"
 #include "tait/reconstruct/reconstruct.h"
 #include "tait/sim/scene.h"
 #include "tait/sim/solver.h"
@@ -26,7 +27,7 @@ using tait::sim::testing::zero_g_cube_with;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using tait::kPi;
 
 // Sphericity psi = pi^(1/3) (6 V)^(2/3) / A (Wadell 1935) of the surface reconstructed from the
 // solver's particles: 1 for a sphere, 0.806 for a cube. The anisotropic kernels (tait run's

@@ -2,14 +2,16 @@
 // omega^2 = 8 sigma / (rho R^3). At R = 10 spacings the measured sigma (the mean period of three
 // jittered droplets) calibrates the model
 // (surface_tension_sigma() must agree with it within 15%: its calibration constants in
-// sim/src/solver.cpp were measured by this test), and at R = 8 and 12.5 spacings the period
-// must follow R^(3/2) from the calibration radius within 15%. Minutes long: label slow.
+// sim/src/surface_tension_sigma.cpp were measured by this test), and at R = 8 and 12.5 spacings the
+// period must follow R^(3/2) from the calibration radius within 15%. Minutes long: label slow.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
+
+#include "tait/numbers.h"
 
 #include "surface_tension_support.h"
 
@@ -18,7 +20,7 @@ using tait::sim::testing::mode2_droplet;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using tait::kPi;
 constexpr double kSpacing = 0.001;         // m
 constexpr double kCalibrationCells = 10.0; // R / dx of the calibration droplet
 constexpr double kPeriods = 2.5;           // expected periods simulated per droplet

@@ -1,4 +1,5 @@
-// The two kinds of failure every tait command distinguishes (DESIGN.md exit-status rule).
+// The two kinds of failure every tait command distinguishes (the exit-status rule of
+// docs/architecture.md).
 #pragma once
 
 #include <stdexcept>

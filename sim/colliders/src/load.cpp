@@ -13,14 +13,13 @@
 
 #include "internal.h"
 #include "tait/errors.h"
+#include "tait/numbers.h"
 
 namespace tait::colliders {
 namespace {
 
 using Vec3 = std::array<double, 3>;
 using Mat3 = std::array<Vec3, 3>;
-
-constexpr double kPi = 3.14159265358979323846;
 
 Mat3 multiply(const Mat3& a, const Mat3& b) {
   Mat3 c{};

@@ -1,5 +1,5 @@
-// The particle cache that joins the solver and the reconstruction (DESIGN.md, "The cache
-// contract"): one OpenVDB PointDataGrid file per frame, named `particles`, with attributes
+// The particle cache that joins the solver and the reconstruction (docs/architecture.md, "The
+// contracts"): one OpenVDB PointDataGrid file per frame, named `particles`, with attributes
 // P (m), v (m/s), rho (kg/m^3), p (Pa) and id, plus metadata describing the run.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Surface reconstruction (DESIGN.md, "The reconstruction"): one frame of particles -> colour
+// Surface reconstruction (docs/reconstruction.md): one frame of particles -> colour
 // field c(x) = sum_j (m_j / rho_j) W(x - x_j) in a sparse OpenVDB grid (isotropic kernel, or the
 // anisotropic kernels of Yu & Turk 2010) -> the c = 1/2 isosurface (openvdb::tools::volumeToMesh)
 // -> an outward-oriented, closed, manifold triangle mesh with vertex normals from grad c and

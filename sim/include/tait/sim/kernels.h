@@ -12,10 +12,9 @@
 #include <cmath>
 #include <limits>
 
-namespace tait::sim {
+#include "tait/numbers.h"
 
-// pi in the precision of the kernels.
-template <typename Real> inline constexpr Real kPi = Real(3.14159265358979323846);
+namespace tait::sim {
 
 /// Cubic B-spline kernel (Monaghan 1992; written for support radius H as in
 /// Koschier et al. 2019, "Smoothed Particle Hydrodynamics Techniques for the Physics Based
@@ -29,7 +28,7 @@ template <typename Real> struct CubicSpline {
 
   explicit CubicSpline(Real support_radius)
       : radius(support_radius), inv_radius(Real(1) / support_radius),
-        sigma(Real(8) / (kPi<Real> * support_radius * support_radius * support_radius)) {}
+        sigma(Real(8) / (pi_v<Real> * support_radius * support_radius * support_radius)) {}
 
   Real value(Real /*r2*/, Real r) const {
     const Real q = r * inv_radius;
@@ -57,7 +56,7 @@ template <typename Real> struct Poly6 {
   static constexpr const char* name = "poly6";
   explicit Poly6(Real support_radius)
       : radius(support_radius), radius2(support_radius * support_radius),
-        sigma(Real(315) / (Real(64) * kPi<Real> * std::pow(support_radius, Real(9)))) {}
+        sigma(Real(315) / (Real(64) * pi_v<Real> * std::pow(support_radius, Real(9)))) {}
   // The compare keeps W exactly 0 from H on: inlined into a caller, radius2 - r * r may be
   // contracted to an FMA whose exact residual is ~1e-16 H^2 at r = H.
   Real value(Real r2, Real /*r*/) const {
@@ -78,7 +77,8 @@ template <typename Real> struct Spiky {
   Real radius, sigma;
   static constexpr const char* name = "spiky";
   explicit Spiky(Real support_radius)
-      : radius(support_radius), sigma(Real(15) / (kPi<Real> * std::pow(support_radius, Real(6)))) {}
+      : radius(support_radius), sigma(Real(15) / (pi_v<Real> * std::pow(support_radius, Real(6)))) {
+  }
   Real value(Real /*r2*/, Real r) const {
     const Real d = std::max(radius - r, Real(0));
     return sigma * d * d * d;
@@ -100,8 +100,8 @@ template <typename Real> struct ViscosityKernel {
   static constexpr const char* name = "viscosity";
   explicit ViscosityKernel(Real support_radius)
       : radius(support_radius),
-        sigma(Real(15) / (Real(2) * kPi<Real> * support_radius * support_radius * support_radius)),
-        laplacian_sigma(Real(45) / (kPi<Real> * std::pow(support_radius, Real(6)))) {}
+        sigma(Real(15) / (Real(2) * pi_v<Real> * support_radius * support_radius * support_radius)),
+        laplacian_sigma(Real(45) / (pi_v<Real> * std::pow(support_radius, Real(6)))) {}
   /// Singular (integrably, as 1/r) at r = 0; returns 0 there.
   Real value(Real r2, Real r) const {
     const Real q = r / radius;

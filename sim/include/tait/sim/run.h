@@ -1,6 +1,6 @@
 // The simulation run: advances a scene frame by frame, hands each whole frame to a callback and
-// records what ran (the run.json of DESIGN.md). The `tait simulate` command is a thin shell
-// around run_simulation; tests and benchmarks call it directly.
+// records what ran (run.json, docs/pipeline.md "Reports"). The `tait simulate` command is a thin
+// shell around run_simulation; tests and benchmarks call it directly.
 #pragma once
 
 #include <cstdint>
@@ -93,7 +93,7 @@ void write_checkpoint_file(const std::string& path, const FrameRecord& record,
 /// Reads a checkpoint file; throws InputError naming the file if it is damaged.
 ResumePoint read_checkpoint_file(const std::string& path);
 
-/// The run.json document (DESIGN.md keys plus solver details); `threads` as used.
+/// The run.json document (the keys of docs/pipeline.md, "Reports"); `threads` as used.
 nlohmann::json run_report(const Scene& scene, const RunResult& result, int threads);
 
 } // namespace tait::sim

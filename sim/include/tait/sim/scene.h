@@ -7,45 +7,17 @@
 #include <string>
 #include <vector>
 
+#include "tait/sim/effects.h"
+
 namespace tait::sim {
 
 using Vec3 = std::array<double, 3>;
-
-/// Effects a scene may call for. Each is composed into the solver only when listed.
-enum class Effect : unsigned {
-  gravity = 1u << 0,              ///< body force rho g
-  pressure = 1u << 1,             ///< Tait equation of state and symmetric pressure force
-  viscosity = 1u << 2,            ///< mu laplacian(v), (v_j - v_i) form
-  artificial_viscosity = 1u << 3, ///< Monaghan (1992) artificial viscosity
-  walls = 1u << 4,                ///< container box as Akinci (2012) boundary particles
-  /// Viscous coupling of the fluid to the boundary particles (walls and colliders) with the
-  /// coefficient material.wall_friction: needs "walls".
-  wall_friction = 1u << 5,
-  /// Surface tension (material.surface_tension): Akinci et al. 2013 cohesion and curvature, or
-  /// Becker & Teschner 2007 cohesion; needs "pressure".
-  surface_tension = 1u << 6,
-};
 
 /// Surface tension models (material.surface_tension.model).
 enum class SurfaceTensionModel {
   akinci,          ///< Akinci, Akinci & Teschner 2013: cohesion spline C(r) and curvature term
   becker_teschner, ///< Becker & Teschner 2007 eq. 13: cohesion a_i = -k sum_j x_ij W_ij
 };
-
-/// A set of effects (bit mask of Effect).
-struct EffectSet {
-  unsigned bits = 0;
-  bool has(Effect e) const { return (bits & static_cast<unsigned>(e)) != 0; }
-  void add(Effect e) { bits |= static_cast<unsigned>(e); }
-  void remove(Effect e) { bits &= ~static_cast<unsigned>(e); }
-  /// Names of the effects in the set, in a fixed order (as in run.json).
-  std::vector<std::string> names() const;
-};
-
-/// The JSON name of an effect ("gravity", "pressure", ...).
-const char* effect_name(Effect e);
-/// Every effect, in the fixed order used for reports.
-const std::vector<Effect>& all_effects();
 
 /// Smoothing kernels. cubic_spline: one kernel for density, gradient and (Brookshaw) Laplacian;
 /// muller: poly6 for density, spiky for the pressure gradient, viscosity kernel for the Laplacian.
@@ -100,6 +72,10 @@ struct Material {
   /// Expected largest speed, m/s, used only with density_error (eta): c_s = v_max / sqrt(eta).
   double max_speed = 0.0;
 };
+
+/// Target density error eta when a scene names no stiffness (material.density_error): Becker &
+/// Teschner 2007's 1%, the compression at which a WCSPH fluid still looks incompressible.
+inline constexpr double kDefaultDensityError = 0.01;
 
 /// Time stepping.
 struct TimeSettings {
@@ -209,7 +185,9 @@ Scene load_scene(const std::string& path);
 /// Parses and validates scene text; `file` names it in error messages.
 Scene parse_scene(const std::string& text, const std::string& file);
 
-/// Hex FNV-1a 64-bit digest of a byte string (the scene hash in cache metadata).
+/// FNV-1a 64-bit digest of a byte string.
+std::uint64_t fnv1a64(const std::string& bytes);
+/// The same as 16 hex digits (the scene hash in cache metadata).
 std::string fnv1a_hex(const std::string& bytes);
 
 } // namespace tait::sim

@@ -1,7 +1,8 @@
-// The WCSPH solver (Becker & Teschner 2007, forces after Mueller, Charypar & Gross 2003, walls
-// after Akinci et al. 2012): one object that owns the particles of a scene and advances them.
-// The effects of the scene are composed at compile time: each step dispatches once to a pair
-// loop instantiated for exactly the active effect set, so an absent effect costs nothing.
+// The SPH solver (WCSPH after Becker & Teschner 2007, forces after Mueller, Charypar & Gross 2003,
+// walls after Akinci et al. 2012): one object that owns the particles of a scene and advances
+// them. The effects of the scene (tait/sim/effects.h) are composed at compile time: each step
+// dispatches once to a pair loop instantiated for exactly the active effect set, so an absent
+// effect costs nothing. docs/architecture.md describes the step's stages and where each lives.
 #pragma once
 
 #include <array>
@@ -15,11 +16,6 @@
 #include "tait/sim/scene.h"
 
 namespace tait::sim {
-
-/// Number of effects (the size of per-effect counter arrays, indexed by effect_index()).
-inline constexpr std::size_t kEffectCount = 7;
-/// Bit position of an effect, 0..kEffectCount-1, in the order of all_effects().
-std::size_t effect_index(Effect e);
 
 /// Cumulative counts of the work the solver did: the proof of what ran.
 struct WorkCounters {
@@ -39,17 +35,12 @@ struct WorkCounters {
   std::uint64_t emitted = 0;
 };
 
-/// What limited the time step.
-enum class StepLimit { cfl, force, viscous, dt_max, frame, floor, capillary };
-/// Name of a StepLimit ("cfl", "force", ...).
-const char* step_limit_name(StepLimit limit);
-
 /// Steps taken by advance_to.
 struct AdvanceReport {
   std::uint64_t steps = 0;
-  double dt_min = 0;                     ///< smallest step, s
-  double dt_max = 0;                     ///< largest step, s
-  std::array<std::uint64_t, 7> limits{}; ///< steps per StepLimit
+  double dt_min = 0;                                   ///< smallest step, s
+  double dt_max = 0;                                   ///< largest step, s
+  std::array<std::uint64_t, kStepLimitCount> limits{}; ///< steps per StepLimit
   std::uint64_t dt_floor_hits = 0;
 };
 
@@ -87,6 +78,11 @@ std::string surface_tension_calibration_warning(const Scene& scene);
 /// The model coefficient the solver uses: the scene's, or, when the scene gives a target sigma,
 /// the coefficient that surface_tension_sigma() says gives it (sigma is linear in it).
 double surface_tension_coefficient(const Scene& scene, double particle_mass);
+
+/// The checkpoint format this build writes and reads: "tait-checkpoint-" and a digest of the
+/// checkpoint's layout (every field's name and type, in order), so that any change to what a
+/// checkpoint holds changes the format name and an older checkpoint is refused by name.
+const std::string& checkpoint_format();
 
 /// The solver. Not copyable; movable.
 class Solver {
@@ -148,11 +144,13 @@ public:
   void set_particles(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities);
 
   /// The complete dynamic state (time, step count, counters, the particle arrays in their
-  /// sorted order and native precision), as bytes: restore() of these bytes into a solver of
-  /// the same scene continues bit-identically to the solver that wrote them.
+  /// sorted order and native precision), as bytes written field by field in the layout named by
+  /// checkpoint_format(): restore() of these bytes into a solver of the same scene continues
+  /// bit-identically to the solver that wrote them.
   std::vector<char> checkpoint() const;
-  /// Loads checkpoint() bytes. Throws InputError if they do not belong to this scene (hash,
-  /// precision, particle count) or are damaged; the solver is unchanged then.
+  /// Loads checkpoint() bytes. Throws InputError if they are of another format (naming it), do
+  /// not belong to this scene (hash, precision, particle count) or are damaged; the solver is
+  /// unchanged then.
   void restore(const std::vector<char>& bytes);
 
   /// Warnings from sampling the scene (a collider mesh that had to be reoriented, ...).

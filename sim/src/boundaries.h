@@ -1,0 +1,193 @@
+// Boundaries: the boundary particles of walls and colliders (Akinci et al. 2012 volumes), and
+// the last lines of defence that put back a particle the boundary forces did not stop (the
+// container's clamps, with open faces, and the mesh colliders' signed-distance guard).
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "core.h"
+
+namespace tait::sim {
+
+/// Sorts the boundary particles by cell, binds their grid and gives each its Akinci volume:
+/// V_b = 1 / sum_k W_bk over boundary neighbours, psi_b = rho0 V_b (Akinci et al. 2012, eqs. 4
+/// and 5; the boundary particle's contribution to a fluid density).
+template <typename Real>
+void setup_boundary(SolverCore<Real>& core, const std::vector<Vec3>& points) {
+  BoundaryParticles<Real>& b = core.boundary;
+  b.n = points.size();
+  b.x.allocate(b.n, 20);
+  b.y.allocate(b.n, 21);
+  b.z.allocate(b.n, 22);
+  b.psi.allocate(b.n, 23);
+  b.grid = NeighbourGrid<Real>(core.grid_lower(), core.grid_upper(), Real(core.H),
+                               std::max(kMinCells, kCellsPerParticle * b.n));
+  std::vector<std::uint32_t> keys(b.n), order(b.n);
+  for (std::size_t k = 0; k < b.n; ++k)
+    keys[k] = b.grid.key_of(Real(points[k][0]), Real(points[k][1]), Real(points[k][2]));
+  b.grid.sort(keys.data(), b.n, order.data());
+  for (std::size_t k = 0; k < b.n; ++k) {
+    b.x[k] = Real(points[order[k]][0]);
+    b.y[k] = Real(points[order[k]][1]);
+    b.z[k] = Real(points[order[k]][2]);
+  }
+  b.grid.attach(b.x.data(), b.y.data(), b.z.data(), Real(core.H));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, b.n, kGrain),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t k = r.begin(); k != r.end(); ++k) {
+                        double sum = 0;
+                        b.grid.for_each_neighbour(k, [&](std::size_t, Real r2) {
+                          sum += density_kernel_value(core, double(r2));
+                        });
+                        b.psi[k] = Real(core.rho0 / sum);
+                      }
+                    });
+}
+
+// Last line of defence for "no particle passes a wall": a particle the boundary forces did
+// not stop is put back kClampInset spacings inside the wall plane with its outward velocity
+// removed, and counted (run.json wall_clamps). Akinci boundaries make this rare; it is never
+// silent. Not onto the plane itself: there every boundary neighbour lies in the particle's
+// own plane, so the boundary force has no component back into the fluid and the particle
+// stays stuck on the wall (measured: 20 particles placed on a wall were clamped 1.26 million
+// times in 0.2 s).
+template <typename Real> unsigned clamp_axis(Real& x, Real& v, Real extent, Real inset) {
+  if (x < Real(0)) {
+    x = inset;
+    if (v < Real(0)) v = Real(0);
+    return 1;
+  }
+  if (x > extent) {
+    x = extent - inset;
+    if (v > Real(0)) v = Real(0);
+    return 1;
+  }
+  return 0;
+}
+
+/// Bit 2 axis + side set for every container face whose plane particle i is beyond.
+template <typename Real> unsigned faces_beyond(const SolverCore<Real>& core, std::size_t i) {
+  const FluidParticles<Real>& f = core.fluid;
+  const Real p[3] = {f.x[i], f.y[i], f.z[i]};
+  unsigned bits = 0;
+  for (int a = 0; a < 3; ++a) {
+    if (p[a] < Real(0)) bits |= 1u << (2 * a);
+    if (p[a] > Real(core.extent[a])) bits |= 1u << (2 * a + 1);
+  }
+  return bits;
+}
+
+/// Escaped: outside the container box, and not on its way out through an open face.
+template <typename Real> bool outside(const SolverCore<Real>& core, std::size_t i) {
+  const unsigned beyond = faces_beyond(core, i);
+  return beyond != 0 && (beyond & core.open_mask) == 0;
+}
+
+// The drift's wall handling when some faces are open (container.open). A particle beyond the
+// plane of an open face is leaving: no wall clamps it (the walls end at the opening), and
+// once it is more than a support radius outside the box on any axis, it no longer touches
+// any particle inside and is marked for removal (iscratch = 1; remove_departed() in sources.h
+// drops it after the drift). Otherwise the closed faces clamp as clamp_axis does.
+template <typename Real>
+std::uint64_t clamp_with_openings(SolverCore<Real>& core, std::size_t begin, std::size_t end,
+                                  bool walls, Real inset) {
+  FluidParticles<Real>& f = core.fluid;
+  const unsigned open = core.open_mask;
+  const Real H = Real(core.H);
+  Real* P[3] = {f.x.data(), f.y.data(), f.z.data()};
+  Real* V[3] = {f.vx.data(), f.vy.data(), f.vz.data()};
+  std::uint64_t clamps = 0;
+  for (std::size_t i = begin; i != end; ++i) {
+    f.iscratch[i] = 0;
+    const unsigned beyond = faces_beyond(core, i);
+    if (beyond & open) {
+      for (int a = 0; a < 3; ++a)
+        if (P[a][i] < -H || P[a][i] > Real(core.extent[a]) + H) f.iscratch[i] = 1;
+      continue;
+    }
+    if (!walls) continue;
+    for (int a = 0; a < 3; ++a) {
+      const Real extent = Real(core.extent[a]);
+      if (P[a][i] < Real(0) && !(open & (1u << (2 * a)))) {
+        P[a][i] = inset;
+        if (V[a][i] < Real(0)) V[a][i] = Real(0);
+        ++clamps;
+      } else if (P[a][i] > extent && !(open & (1u << (2 * a + 1)))) {
+        P[a][i] = extent - inset;
+        if (V[a][i] > Real(0)) V[a][i] = Real(0);
+        ++clamps;
+      }
+    }
+  }
+  return clamps;
+}
+
+/// The container's handling of particles [begin, end) after they drifted: clamps at closed
+/// walls, removal marks beyond open faces. Returns the clamps.
+template <typename Real>
+std::uint64_t clamp_to_container(SolverCore<Real>& core, std::size_t begin, std::size_t end) {
+  const bool walls = core.has(Effect::walls);
+  const Real inset = Real(kClampInset * core.scene.particle_spacing);
+  if (core.any_open()) return clamp_with_openings(core, begin, end, walls, inset);
+  if (!walls) return 0;
+  FluidParticles<Real>& f = core.fluid;
+  const Real ex = Real(core.extent[0]), ey = Real(core.extent[1]), ez = Real(core.extent[2]);
+  std::uint64_t clamps = 0;
+  for (std::size_t i = begin; i != end; ++i)
+    clamps += clamp_axis(f.x[i], f.vx[i], ex, inset) + clamp_axis(f.y[i], f.vy[i], ey, inset) +
+              clamp_axis(f.z[i], f.vz[i], ez, inset);
+  return clamps;
+}
+
+// Last line of defence for mesh colliders, as clamp_axis is for the container: a particle the
+// collider's boundary particles did not stop (signed distance < 0) is put back kClampInset
+// spacings outside the surface along the field's normal, with its inward normal velocity
+// removed, and counted as a wall clamp. Only particles inside a collider's bounding box are
+// looked at (one box test per particle and collider otherwise).
+template <typename Real> std::uint64_t guard_solids(SolverCore<Real>& core) {
+  FluidParticles<Real>& f = core.fluid;
+  const double inset = kClampInset * core.scene.particle_spacing;
+  const Vec3 origin = core.origin;
+  std::atomic<std::uint64_t> clamps{0};
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, f.n, kGrain * 4),
+      [&](const tbb::blocked_range<std::size_t>& r) {
+        std::uint64_t local = 0;
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          const double lx = f.x[i], ly = f.y[i], lz = f.z[i];
+          for (const SolidGuard& g : core.solids) {
+            if (lx < g.lower[0] || ly < g.lower[1] || lz < g.lower[2] || lx > g.upper[0] ||
+                ly > g.upper[1] || lz > g.upper[2])
+              continue;
+            const std::array<double, 3> world{origin[0] + lx, origin[1] + ly, origin[2] + lz};
+            const double d = g.field->signed_distance(world);
+            if (!(d < 0)) continue;
+            const std::array<double, 3> n = g.field->gradient(world);
+            if (n[0] == 0 && n[1] == 0 && n[2] == 0) continue; // beyond the band: no normal
+            const double push = inset - d;
+            f.x[i] = Real(lx + push * n[0]);
+            f.y[i] = Real(ly + push * n[1]);
+            f.z[i] = Real(lz + push * n[2]);
+            const double vn =
+                double(f.vx[i]) * n[0] + double(f.vy[i]) * n[1] + double(f.vz[i]) * n[2];
+            if (vn < 0) {
+              f.vx[i] = Real(double(f.vx[i]) - vn * n[0]);
+              f.vy[i] = Real(double(f.vy[i]) - vn * n[1]);
+              f.vz[i] = Real(double(f.vz[i]) - vn * n[2]);
+            }
+            ++local;
+            break;
+          }
+        }
+        if (local) clamps += local;
+      });
+  return clamps.load();
+}
+
+} // namespace tait::sim

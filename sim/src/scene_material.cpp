@@ -1,0 +1,182 @@
+// The scene's physics: which effects run (the names and requirements of kEffectTable) and the
+// material (density, viscosities, surface tension, and the Tait stiffness from whichever of
+// stiffness, speed_of_sound and density_error the scene gives).
+#include "scene_reader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include "tait/errors.h"
+#include "tait/numbers.h"
+
+namespace tait::sim::scene_parse {
+
+void parse_effects(const ObjectReader& top, Scene& s, const std::string& file) {
+  const json& effects = top.at("effects");
+  require(effects.is_array(), file, "effects",
+          "expected an array of effect names, got " + type_name(effects));
+  std::vector<std::string> known;
+  for (Effect e : all_effects())
+    known.emplace_back(effect_name(e));
+  for (std::size_t i = 0; i < effects.size(); ++i) {
+    const std::string path = "effects[" + std::to_string(i) + "]";
+    require(effects[i].is_string(), file, path,
+            "expected an effect name, got " + type_name(effects[i]));
+    const std::string name = effects[i].get<std::string>();
+    bool found = false;
+    for (Effect e : all_effects()) {
+      if (name == effect_name(e)) {
+        require(!s.effects.has(e), file, path, "\"" + name + "\" is listed twice");
+        s.effects.add(e);
+        found = true;
+      }
+    }
+    require(found, file, path,
+            "unknown effect \"" + name + "\"" + did_you_mean(name, known) +
+                "; known effects: " + join(known));
+  }
+  // Requirements (kEffectTable's needs): "X <reason>: list "Y" too".
+  for (const EffectInfo& row : kEffectTable) {
+    if (!s.effects.has(row.effect)) continue;
+    for (const EffectInfo& needed : kEffectTable)
+      if ((row.needs & effect_bit(needed.effect)) && !s.effects.has(needed.effect))
+        fail(file, "effects",
+             "\"" + std::string(row.name) + "\" " + row.needs_reason + ": list \"" + needed.name +
+                 "\" too");
+  }
+}
+
+namespace {
+
+void parse_surface_tension(const ObjectReader& m, Scene& s, const std::string& file) {
+  Material& mat = s.material;
+  if (s.effects.has(Effect::surface_tension)) {
+    const ObjectReader st = m.object("surface_tension", {"model", "coefficient", "sigma"});
+    mat.surface_tension_model =
+        st.string("model", "akinci", false, {"akinci", "becker_teschner"}) == "akinci"
+            ? SurfaceTensionModel::akinci
+            : SurfaceTensionModel::becker_teschner;
+    require(st.has("coefficient") != st.has("sigma"), file, "material.surface_tension",
+            "give exactly one of \"coefficient\" (the model's) and \"sigma\" (N/m)");
+    if (st.has("coefficient")) {
+      mat.surface_tension = st.number("coefficient", 0.0, true);
+      require(mat.surface_tension > 0, file, "material.surface_tension.coefficient",
+              "must be positive");
+    } else {
+      require(mat.surface_tension_model == SurfaceTensionModel::akinci, file,
+              "material.surface_tension.sigma",
+              "only the akinci model is calibrated against sigma: give becker_teschner's "
+              "\"coefficient\" (m^3/s^2)");
+      mat.surface_tension_target_sigma = st.number("sigma", 0.0, true);
+      require(mat.surface_tension_target_sigma > 0, file, "material.surface_tension.sigma",
+              "must be positive (N/m; water is 0.072)");
+    }
+  } else {
+    require(!m.has("surface_tension"), file, "material.surface_tension",
+            "is set but the effect \"surface_tension\" is not listed");
+  }
+}
+
+void parse_wall_friction(const ObjectReader& m, Scene& s, const std::string& file) {
+  Material& mat = s.material;
+  mat.wall_friction = m.number("wall_friction", 0.0);
+  require(mat.wall_friction >= 0, file, "material.wall_friction", "must not be negative (Pa s)");
+  if (s.effects.has(Effect::wall_friction)) {
+    require(mat.wall_friction > 0, file, "material.wall_friction",
+            "the effect \"wall_friction\" is listed, so the coefficient must be positive (Pa s)");
+  } else {
+    require(mat.wall_friction == 0, file, "material.wall_friction",
+            "is set but the effect \"wall_friction\" is not listed");
+  }
+}
+
+void parse_stiffness(const ObjectReader& m, Scene& s, const std::string& file) {
+  Material& mat = s.material;
+  const int given =
+      int(m.has("stiffness")) + int(m.has("speed_of_sound")) + int(m.has("density_error"));
+  require(given <= 1, file, "material",
+          "give at most one of stiffness, speed_of_sound and density_error");
+  const double gamma = mat.exponent, rho0 = mat.rest_density;
+  if (m.has("stiffness")) {
+    mat.stiffness = m.number("stiffness", 0.0);
+    require(mat.stiffness > 0, file, "material.stiffness", "must be positive (Pa)");
+    mat.stiffness_source = "stiffness";
+  } else if (m.has("speed_of_sound")) {
+    mat.speed_of_sound = m.number("speed_of_sound", 0.0);
+    require(mat.speed_of_sound > 0, file, "material.speed_of_sound", "must be positive (m/s)");
+    mat.stiffness = rho0 * mat.speed_of_sound * mat.speed_of_sound / gamma;
+    mat.stiffness_source = "speed_of_sound";
+  } else {
+    const double eta = m.number("density_error", kDefaultDensityError);
+    require(eta > 0 && eta < 1, file, "material.density_error",
+            "must lie in (0, 1) (a fraction, 0.01 = 1%)");
+    // Default expected speed: the dam-break front speed of shallow-water theory, 2 sqrt(g H)
+    // (Ritter 1892), for the height H of the highest fluid point above the container floor,
+    // plus the largest initial speed. It is sqrt(2) times the free-fall speed sqrt(2 g H),
+    // which this estimate used before and which real flows exceed by 2-2.5x at fronts and
+    // splashes (measured: 5.0 m/s in a 0.3 m dam break, free fall 2.4 m/s), so that a scene's
+    // density_error was overshot about 4-fold locally (33% peak compression at eta = 5%).
+    double top_y = s.container_min[1], v0 = 0;
+    for (const FluidBlock& b : s.fluid) {
+      top_y =
+          std::max(top_y, b.shape == FluidBlock::Shape::box ? b.max[1] : b.center[1] + b.radius);
+      v0 = std::max(v0, std::sqrt(b.velocity[0] * b.velocity[0] + b.velocity[1] * b.velocity[1] +
+                                  b.velocity[2] * b.velocity[2]));
+    }
+    // Emitted fluid: its nozzle height and its speed count as a block's.
+    for (const Emitter& em : s.emitters) {
+      top_y = std::max(top_y, em.center[1]);
+      v0 =
+          std::max(v0, std::sqrt(em.velocity[0] * em.velocity[0] + em.velocity[1] * em.velocity[1] +
+                                 em.velocity[2] * em.velocity[2]));
+    }
+    const double g = std::sqrt(s.gravity[0] * s.gravity[0] + s.gravity[1] * s.gravity[1] +
+                               s.gravity[2] * s.gravity[2]);
+    const double fall = 2 * std::sqrt(g * (top_y - s.container_min[1])) + v0;
+    mat.max_speed = m.number("max_speed", fall);
+    require(mat.max_speed > 0, file, "material.max_speed",
+            "must be positive (m/s); the scene has no gravity or motion to estimate it from");
+    // Becker & Teschner 2007, sec. 4: c_s = v_max / sqrt(eta), k = rho0 c_s^2 / gamma.
+    mat.speed_of_sound = mat.max_speed / std::sqrt(eta);
+    mat.stiffness = rho0 * mat.speed_of_sound * mat.speed_of_sound / gamma;
+    mat.stiffness_source = "density_error";
+  }
+  if (!m.has("density_error"))
+    require(!m.has("max_speed"), file, "material.max_speed", "is used only with density_error");
+  // Speed of sound of the Tait equation: c_s^2 = dp/drho at rho0 = gamma k / rho0.
+  mat.speed_of_sound = std::sqrt(gamma * mat.stiffness / rho0);
+}
+
+} // namespace
+
+void parse_material(const ObjectReader& top, Scene& s, const std::string& file) {
+  const ObjectReader m =
+      top.object("material", {"rest_density", "viscosity", "exponent", "stiffness",
+                              "speed_of_sound", "density_error", "max_speed", "negative_pressure",
+                              "artificial_viscosity", "wall_friction", "surface_tension"});
+  Material& mat = s.material;
+  mat.rest_density = m.number("rest_density", mat.rest_density);
+  require(mat.rest_density > 0, file, "material.rest_density",
+          "must be positive (kg/m^3), got " + format_number(mat.rest_density));
+  mat.viscosity = m.number("viscosity", 0.0);
+  require(mat.viscosity >= 0, file, "material.viscosity", "must not be negative (Pa s)");
+  if (s.effects.has(Effect::viscosity))
+    require(mat.viscosity > 0, file, "material.viscosity",
+            "the effect \"viscosity\" is listed, so the viscosity must be positive (Pa s)");
+  mat.exponent = m.number("exponent", mat.exponent);
+  require(mat.exponent >= 1, file, "material.exponent", "must be at least 1 (Tait gamma)");
+  mat.clamp_negative_pressure =
+      m.string("negative_pressure", "clamp", false, {"clamp", "keep"}) == "clamp";
+  mat.artificial_viscosity = m.number("artificial_viscosity", 0.0);
+  require(mat.artificial_viscosity >= 0, file, "material.artificial_viscosity",
+          "must not be negative");
+  if (s.effects.has(Effect::artificial_viscosity))
+    require(mat.artificial_viscosity > 0, file, "material.artificial_viscosity",
+            "the effect \"artificial_viscosity\" is listed, so alpha must be positive");
+  parse_surface_tension(m, s, file);
+  parse_wall_friction(m, s, file);
+  parse_stiffness(m, s, file);
+}
+
+} // namespace tait::sim::scene_parse

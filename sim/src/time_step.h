@@ -1,0 +1,32 @@
+// Time-step control: the largest step every criterion allows. The CFL condition on the pressure
+// solver's signal speed (Monaghan 1992 eq. 4.12, Becker & Teschner 2007 eq. 8) and the force
+// criterion (Monaghan 1992 eq. 4.11) hold for every scene; each listed effect whose kEffectTable
+// row names a step limit adds its own (its term's step_limit(): viscous, capillary, the
+// artificial viscosity's CFL), in table order, and the scene's dt_min and dt_max bound it.
+#pragma once
+
+#include <cmath>
+
+#include "tait/sim/scene.h"
+
+namespace tait::sim {
+
+/// What the time step is chosen from.
+struct StepInputs {
+  const TimeSettings& time;
+  const Scene& scene;
+  double h;            ///< smoothing length H/2, m
+  double rho0;         ///< kg/m^3
+  double signal_speed; ///< the pressure solver's sound speed, m/s
+  double max_speed;    ///< fastest particle or nozzle, m/s
+  double sigma;        ///< surface tension, N/m
+};
+
+/// The step the criteria allow for a state whose largest acceleration is max_acceleration
+/// (m/s^2), and what limited it. Compiled on its own without FMA contraction (time_step.cpp), so
+/// the step is the same whatever the caller's precision and whatever the compiler inlines. The
+/// limits are the scene's effects': the start-up relaxation's pseudo-steps take the same steps as
+/// the run (it leaves out effects, not their limits).
+double choose_dt(const StepInputs& in, double max_acceleration, StepLimit& limit);
+
+} // namespace tait::sim

@@ -168,3 +168,38 @@ TEST(Kernels, MullerSetUsesItsThreeKernels) {
   EXPECT_EQ(set.laplacian(r * r, r), ViscosityKernel<double>(kH).laplacian_value(r * r, r));
   EXPECT_EQ(set.gradient_factor(0.0, 0.0), 0.0); // coincident particles: no NaN
 }
+
+// The Mueller set at a 20 um spacing (H = 40 um) in float: every normalisation is in units of H,
+// so nothing overflows (315/(64 pi H^9) is 3.3e42 m^-9 there, beyond float's 3.4e38). The
+// kernels must be finite, agree with the double ones to float precision, and still integrate
+// to one.
+TEST(Kernels, MullerSetInFloatAtTwentyMicrons) {
+  const double H = 40e-6;
+  const MullerSet<float> f(static_cast<float>(H));
+  const MullerSet<double> d(H);
+  for (double q : {0.0, 0.1, 0.37, 0.5, 0.81, 0.99}) {
+    const double r = q * H, r2 = r * r;
+    const float rf = static_cast<float>(r), r2f = rf * rf;
+    ASSERT_TRUE(std::isfinite(f.density(r2f, rf))) << q;
+    EXPECT_NEAR(f.density(r2f, rf) / d.density(r2, r), 1.0, 1e-5) << q;
+    EXPECT_NEAR(f.laplacian(r2f, rf) / d.laplacian(r2, r), 1.0, 1e-5) << q;
+    if (q > 0) {
+      EXPECT_NEAR(f.gradient_factor(r2f, rf) / d.gradient_factor(r2, r), 1.0, 1e-5) << q;
+      EXPECT_NEAR(f.density_kernel.gradient_factor(r2f, rf) /
+                      d.density_kernel.gradient_factor(r2, r),
+                  1.0, 1e-5)
+          << q;
+    }
+  }
+  // Integral of the float poly6 over a fine lattice (the sum in double).
+  const int n = 40;
+  const double dx = H / n;
+  double sum = 0;
+  for (int i = -n; i <= n; ++i)
+    for (int j = -n; j <= n; ++j)
+      for (int k = -n; k <= n; ++k) {
+        const float rf = static_cast<float>(dx * std::sqrt(double(i * i + j * j + k * k)));
+        sum += f.density(rf * rf, rf);
+      }
+  EXPECT_NEAR(sum * dx * dx * dx, 1.0, 1e-3);
+}

@@ -357,6 +357,38 @@ TEST(Solver, InitialLatticeStartsAtRestDensity) {
   EXPECT_LT(any, 1e-2);
 }
 
+TEST(Solver, MullerKernelsAtTwentyMicronsInFloatStartAtRestDensity) {
+  // A 20 um lattice in float with the Mueller kernel set: the poly6 normalisation 315/(64 pi
+  // H^9) alone would overflow float here (H = 40 um), so the kernels work in units of H. The
+  // interior starts at rest density and a few steps stay finite.
+  const Scene scene = make_scene(
+      R"(["pressure", "viscosity", "walls"])",
+      R"([{"box": {"min": [0, 0, 0], "max": [0.0003, 0.0003, 0.0003]}}])",
+      R"({"min": [0, 0, 0], "max": [0.0004, 0.0004, 0.0004]})",
+      R"({"rest_density": 1000, "viscosity": 0.001, "speed_of_sound": 2})",
+      R"(, "particle_spacing": 0.00002, "solver": {"kernel": "muller", "precision": "float"})");
+  Solver solver(scene);
+  const std::vector<Vec3> x = solver.positions();
+  const std::vector<double> rho = solver.densities();
+  const double H = solver.support_radius();
+  double interior = 0;
+  std::size_t counted = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    bool inside = true;
+    for (int a = 0; a < 3; ++a)
+      inside = inside && x[i][a] > 2 * H && x[i][a] < 0.0003 - 2 * H;
+    if (!inside) continue;
+    interior = std::max(interior, std::abs(rho[i] / 1000.0 - 1));
+    ++counted;
+  }
+  ASSERT_GT(counted, 0u);
+  EXPECT_LT(interior, 1e-4);
+  solver.advance_to(2e-5);
+  EXPECT_GT(solver.steps(), 0u);
+  for (const double r : solver.densities())
+    ASSERT_TRUE(std::isfinite(r));
+}
+
 namespace {
 // Openings: a block falling through an open floor. Part of it has left at 0.19 s (its bottom
 // passes a support radius below the floor at 0.135 s, its top at 0.243 s).

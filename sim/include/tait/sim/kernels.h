@@ -50,23 +50,30 @@ template <typename Real> struct CubicSpline {
   }
 };
 
-/// Mueller, Charypar & Gross 2003, eq. 20: W_poly6 = 315/(64 pi H^9) (H^2 - r^2)^3.
+/// Mueller, Charypar & Gross 2003, eq. 20: W_poly6 = 315/(64 pi H^9) (H^2 - r^2)^3, evaluated in
+/// units of H as sigma (1 - r^2/H^2)^3 with sigma = 315/(64 pi H^3), so that no power of H beyond
+/// the third meets float range (315/(64 pi H^9) overflows float below H ~ 55 um; the Akinci
+/// spline had the same fix, effects/surface_tension.h).
 template <typename Real> struct Poly6 {
-  Real radius, radius2, sigma;
+  Real radius, radius2, inv_radius2, sigma;
+  Real gradient_sigma; ///< -6 sigma / H^2
   static constexpr const char* name = "poly6";
   explicit Poly6(Real support_radius)
       : radius(support_radius), radius2(support_radius * support_radius),
-        sigma(Real(315) / (Real(64) * pi_v<Real> * std::pow(support_radius, Real(9)))) {}
-  // The compare keeps W exactly 0 from H on: inlined into a caller, radius2 - r * r may be
-  // contracted to an FMA whose exact residual is ~1e-16 H^2 at r = H.
+        inv_radius2(Real(1) / (support_radius * support_radius)),
+        sigma(Real(315) /
+              (Real(64) * pi_v<Real> * support_radius * support_radius * support_radius)),
+        gradient_sigma(Real(-6) * sigma * inv_radius2) {}
+  // The compare keeps W exactly 0 from H on: inlined into a caller, 1 - r2 / H^2 may be
+  // contracted to an FMA whose exact residual is ~1e-16 at r = H.
   Real value(Real r2, Real /*r*/) const {
-    const Real d = r2 < radius2 ? std::max(radius2 - r2, Real(0)) : Real(0);
+    const Real d = r2 < radius2 ? std::max(Real(1) - r2 * inv_radius2, Real(0)) : Real(0);
     return sigma * d * d * d;
   }
-  /// W'(r)/r = -6 sigma (H^2 - r^2)^2.
+  /// W'(r)/r = -6 sigma/H^2 (1 - r^2/H^2)^2.
   Real gradient_factor(Real r2, Real /*r*/) const {
-    const Real d = r2 < radius2 ? std::max(radius2 - r2, Real(0)) : Real(0);
-    return Real(-6) * sigma * d * d;
+    const Real d = r2 < radius2 ? std::max(Real(1) - r2 * inv_radius2, Real(0)) : Real(0);
+    return gradient_sigma * d * d;
   }
 };
 

@@ -14,6 +14,9 @@ std::uint64_t checkpoint_layout_digest() {
     layout.text += "columns{";
     for (const std::string& name : checkpoint_columns())
       layout.text += name + (name == "id" ? ":i32;" : ":real;");
+    // The pressure solver's state columns hold what its step needs: a change of what they mean
+    // renames the format too.
+    layout.text += "solver_state{dfsph:kappa_density,kappa_divergence,pressure_impulse}";
     layout.text += "}";
     return fnv1a64(layout.text);
   }();

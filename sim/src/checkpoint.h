@@ -32,9 +32,11 @@ inline constexpr const char* kLegacyCheckpointFormat = "tait-checkpoint-2";
 struct CheckpointImage {
   std::uint32_t real_bytes = 0; ///< sizeof(Real) of the particle columns
   std::string scene_hash;
-  std::uint64_t particles = 0; ///< present now (fewer than id_limit after removals)
-  std::uint64_t id_limit = 0;  ///< ids run below this
-  double time = 0, v2max = 0, a2max = 0;
+  std::string pressure_solver;            ///< PressureSolver::name()
+  std::uint64_t solver_state_columns = 0; ///< its columns after the state columns
+  std::uint64_t particles = 0;            ///< present now (fewer than id_limit after removals)
+  std::uint64_t id_limit = 0;             ///< ids run below this
+  double time = 0, v2max = 0, a2max = 0, last_dt = 0, pressure_interval = 0;
   std::uint64_t steps = 0;
   WorkCounters counters;
   std::vector<NozzleState> nozzles;
@@ -45,11 +47,15 @@ struct CheckpointImage {
 template <class Archive> void checkpoint_fields(Archive& ar, CheckpointImage& c) {
   ar("real_bytes", c.real_bytes);
   ar("scene_hash", c.scene_hash);
+  ar("pressure_solver", c.pressure_solver);
+  ar("solver_state_columns", c.solver_state_columns);
   ar("particles", c.particles);
   ar("id_limit", c.id_limit);
   ar("time", c.time);
   ar("v2max", c.v2max);
   ar("a2max", c.a2max);
+  ar("last_dt", c.last_dt);
+  ar("pressure_interval", c.pressure_interval);
   ar("steps", c.steps);
   WorkCounters& k = c.counters;
   ar("counters.steps", k.steps);
@@ -68,10 +74,11 @@ template <class Archive> void checkpoint_fields(Archive& ar, CheckpointImage& c)
 }
 
 /// Names of the particle columns after the image, in order: the state columns
-/// (FluidParticles::state_columns(), Real) and the ids (int32).
+/// (FluidParticles::state_columns(), Real), the pressure solver's (solver_state_columns of them,
+/// Real) and the ids (int32).
 inline const std::vector<std::string>& checkpoint_columns() {
-  static const std::vector<std::string> names = {"x",  "y",  "z",  "vx", "vy",
-                                                 "vz", "ax", "ay", "az", "id"};
+  static const std::vector<std::string> names = {
+      "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "solver_state[]", "id"};
   return names;
 }
 
@@ -178,9 +185,13 @@ template <typename Real> std::vector<char> write_checkpoint(const SolverCore<Rea
   image.particles = f.n;
   image.id_limit = f.id_limit;
   image.time = core.time, image.v2max = core.v2max, image.a2max = core.a2max;
+  image.last_dt = core.last_dt;
+  image.pressure_interval = core.pressure_interval;
   image.steps = core.steps;
   image.counters = core.counters;
   image.nozzles = core.nozzle_state;
+  image.pressure_solver = core.pressure->name();
+  image.solver_state_columns = f.solver_state_count;
   std::vector<char> out(kCheckpointMagic, kCheckpointMagic + sizeof kCheckpointMagic);
   CheckpointWriter writer(out);
   writer("layout", checkpoint_layout_digest());
@@ -188,6 +199,9 @@ template <typename Real> std::vector<char> write_checkpoint(const SolverCore<Rea
   for (const Column<Real>* c : f.state_columns())
     out.insert(out.end(), reinterpret_cast<const char*>(c->data()),
                reinterpret_cast<const char*>(c->data() + f.n));
+  for (std::size_t k = 0; k < f.solver_state_count; ++k)
+    out.insert(out.end(), reinterpret_cast<const char*>(f.solver_state[k].data()),
+               reinterpret_cast<const char*>(f.solver_state[k].data() + f.n));
   out.insert(out.end(), reinterpret_cast<const char*>(f.id.data()),
              reinterpret_cast<const char*>(f.id.data() + f.n));
   return out;
@@ -218,6 +232,10 @@ CheckpointImage read_checkpoint_image(const SolverCore<Real>& core, const std::v
     throw InputError("checkpoint: written in another precision than solver.precision");
   if (image.scene_hash != core.scene.hash)
     throw InputError("checkpoint: written for another scene (scene hash)");
+  if (image.pressure_solver != core.pressure->name() ||
+      image.solver_state_columns != core.fluid.solver_state_count)
+    throw InputError("checkpoint: written by the pressure solver \"" + image.pressure_solver +
+                     "\", the scene's is \"" + core.pressure->name() + "\"");
   // The ids of a checkpoint run below the count the scene samples plus what its emitters added
   // (at most their caps); fewer particles than that are present after some left through an
   // open face.
@@ -229,10 +247,11 @@ CheckpointImage read_checkpoint_image(const SolverCore<Real>& core, const std::v
                      std::to_string(f.x.size() - f.sampled));
   const std::size_t count = static_cast<std::size_t>(image.particles);
   columns_offset = reader.offset();
-  if (bytes.size() != columns_offset + count * (9 * sizeof(Real) + sizeof(std::int32_t)))
+  const std::size_t real_columns = 9 + f.solver_state_count;
+  if (bytes.size() != columns_offset + count * (real_columns * sizeof(Real) + sizeof(std::int32_t)))
     throw InputError("checkpoint: wrong size (damaged)");
   // Ids checked before anything is changed: each below id_limit and present once.
-  const char* ids = bytes.data() + columns_offset + 9 * count * sizeof(Real);
+  const char* ids = bytes.data() + columns_offset + real_columns * count * sizeof(Real);
   std::vector<char> seen(static_cast<std::size_t>(image.id_limit), 0);
   for (std::size_t i = 0; i < count; ++i) {
     std::int32_t id;
@@ -258,10 +277,16 @@ void read_checkpoint(SolverCore<Real>& core, const std::vector<char>& bytes) {
     std::memcpy(c->data(), p, f.n * sizeof(Real));
     p += f.n * sizeof(Real);
   }
+  for (std::size_t k = 0; k < f.solver_state_count; ++k) {
+    std::memcpy(f.solver_state[k].data(), p, f.n * sizeof(Real));
+    p += f.n * sizeof(Real);
+  }
   std::memcpy(f.id.data(), p, f.n * sizeof(std::int32_t));
   f.id_limit = static_cast<std::size_t>(image.id_limit);
   core.nozzle_state = image.nozzles;
   core.time = image.time, core.v2max = image.v2max, core.a2max = image.a2max;
+  core.last_dt = image.last_dt;
+  core.pressure_interval = image.pressure_interval;
   core.steps = image.steps;
   core.counters = image.counters;
 }

@@ -65,12 +65,19 @@ inline Vec3 local_origin(const Scene& s) {
 
 /// The fluid particles: a structure of arrays in cell-sorted order (re-sorted every step).
 template <typename Real> struct FluidParticles {
-  Column<Real> x, y, z;          ///< position, m (local coordinates)
-  Column<Real> vx, vy, vz;       ///< velocity, m/s
-  Column<Real> ax, ay, az;       ///< acceleration of the last force pass, m/s^2
-  Column<Real> rho, inv_rho;     ///< density, kg/m^3, and its inverse
-  Column<Real> pterm;            ///< p/rho^2 (density-weighted form) or p (average form)
-  Column<Real> nx, ny, nz;       ///< Akinci normals (allocated only for that surface tension)
+  Column<Real> x, y, z;      ///< position, m (local coordinates)
+  Column<Real> vx, vy, vz;   ///< velocity, m/s
+  Column<Real> ax, ay, az;   ///< acceleration of the last force pass, m/s^2
+  Column<Real> rho, inv_rho; ///< density, kg/m^3, and its inverse
+  Column<Real> pterm;        ///< p/rho^2 (density-weighted form) or p (average form)
+  Column<Real> nx, ny, nz;   ///< Akinci normals (allocated only for that surface tension)
+  /// Per-particle state the pressure solver keeps from step to step (its warm start), the first
+  /// solver_state_count of them allocated; sorted, emitted (as 0), removed and checkpointed with
+  /// the particles.
+  std::array<Column<Real>, 3> solver_state;
+  std::size_t solver_state_count = 0;
+  Column<Real> alpha;            ///< DFSPH's factor alpha_i (allocated only for DFSPH)
+  Column<Real> solve_scratch;    ///< DFSPH's per-iteration kappa_i / rho_i
   Column<Real> scratch;          ///< gather target of the sort
   Column<std::int32_t> id;       ///< stable particle id
   Column<std::int32_t> iscratch; ///< gather target of the ids; removal marks in the drift
@@ -90,8 +97,10 @@ template <typename Real> struct FluidParticles {
   std::size_t bytes() const {
     std::size_t total = 0;
     for (const Column<Real>* c : {&x, &y, &z, &vx, &vy, &vz, &ax, &ay, &az, &rho, &pterm, &inv_rho,
-                                  &scratch, &nx, &ny, &nz})
+                                  &scratch, &nx, &ny, &nz, &alpha, &solve_scratch})
       total += c->bytes();
+    for (const Column<Real>& c : solver_state)
+      total += c.bytes();
     return total + id.bytes() + iscratch.bytes() + keys.bytes() + order.bytes() + grid.bytes();
   }
 };
@@ -126,16 +135,17 @@ template <typename Real> class PressureSolver;
 /// The solver's whole state.
 template <typename Real> struct SolverCore {
   Scene scene;
-  Vec3 origin{};                ///< world position of the local origin, m
-  double extent[3] = {0, 0, 0}; ///< walled box from the origin, m
-  double H = 0;                 ///< support radius, m
-  double h = 0;                 ///< smoothing length H/2, m (time-step criteria)
-  double rho0 = 0;              ///< rest density, kg/m^3
-  double mass = 0;              ///< particle mass, kg
-  double signal_speed = 0;      ///< the pressure solver's sound speed, m/s (0 without one)
-  double surface_tension = 0;   ///< the surface tension model's coefficient
-  double sigma = 0;             ///< the surface tension it gives, N/m
-  CubicSplineSet<Real> cubic;   ///< kernels, both built (one is used)
+  Vec3 origin{};                    ///< world position of the local origin, m
+  double extent[3] = {0, 0, 0};     ///< walled box from the origin, m
+  double H = 0;                     ///< support radius, m
+  double h = 0;                     ///< smoothing length H/2, m (time-step criteria)
+  double rho0 = 0;                  ///< rest density, kg/m^3
+  double mass = 0;                  ///< particle mass, kg
+  double signal_speed = 0;          ///< the pressure solver's CFL sound speed, m/s
+  double viscosity_sound_speed = 0; ///< the artificial viscosity's c, m/s
+  double surface_tension = 0;       ///< the surface tension model's coefficient
+  double sigma = 0;                 ///< the surface tension it gives, N/m
+  CubicSplineSet<Real> cubic;       ///< kernels, both built (one is used)
   MullerSet<Real> muller;
   FluidParticles<Real> fluid;
   BoundaryParticles<Real> boundary;
@@ -151,7 +161,9 @@ template <typename Real> struct SolverCore {
 
   double time = 0; ///< s
   std::uint64_t steps = 0;
-  double v2max = 0, a2max = 0; ///< largest |v|^2 and |a|^2 after the last step
+  double v2max = 0, a2max = 0;  ///< largest |v|^2 and |a|^2 after the last step
+  double last_dt = 0;           ///< the last step's dt, s (0 before the first)
+  double pressure_interval = 0; ///< s the DFSPH frame pressure averages over (since advance_to)
   WorkCounters counters;
   std::vector<std::string> setup_warnings;
   std::function<void(const std::string&)> warning;

@@ -16,6 +16,7 @@
 #include "core.h"
 #include "effects/terms.h"
 #include "lane_loop.h"
+#include "pressure_solver.h"
 
 namespace tait::sim {
 
@@ -163,7 +164,9 @@ template <typename Real> void force_stage(SolverCore<Real>& core) {
     static constexpr std::array<ForcePass<Real, K>, kPasses> weighted =
         make_force_table<Real, K, PressureForm::density_weighted>(
             std::make_index_sequence<kPasses>{});
-    const unsigned index = pack_pair_effects(core.active);
+    const unsigned mask =
+        core.active | (core.pressure->pressure_in_force_pass() ? kPressureForceBit : 0u);
+    const unsigned index = pack_pair_effects(mask);
     (core.density_weighted() ? weighted : average)[index](core, kernels);
   });
 }

@@ -42,6 +42,8 @@ template <typename Real> void sort_by_cell(SolverCore<Real>& core) {
   f.grid.sort(f.keys.data(), f.n, f.order.data());
   for (Column<Real>* c : {&f.x, &f.y, &f.z, &f.vx, &f.vy, &f.vz})
     gather(*c, f.scratch, f.order, f.n);
+  for (std::size_t k = 0; k < f.solver_state_count; ++k)
+    gather(f.solver_state[k], f.scratch, f.order, f.n);
   gather(f.id, f.iscratch, f.order, f.n);
   f.grid.attach(f.x.data(), f.y.data(), f.z.data(), Real(core.H));
 }

@@ -1,29 +1,61 @@
-// The pressure-solve stage of a step, behind a small interface: between the density pass and
-// the force pass it turns the densities into the pressure term the pressure force applies
-// (FluidParticles::pterm). Its first implementation is the weakly compressible one (wcsph.h,
-// the Tait equation); an incompressible solver is a second implementation of this interface.
+// The pressure solve behind a small interface. It owns the part of a step that depends on how
+// pressure is found: WCSPH (wcsph.h) takes it from the Tait equation between the density pass
+// and the force pass and integrates with kick-drift-kick; DFSPH (dfsph.h) solves for it, once to
+// keep the density constant before the particles move and once to make the velocity field
+// divergence-free after. Both are built from the stages of step.h.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 
 #include "core.h"
 
 namespace tait::sim {
 
+/// What the last step's solves did (zeros for WCSPH, which does not iterate).
+struct SolveReport {
+  std::uint64_t density_iterations = 0;    ///< constant-density solve: velocity corrections
+  std::uint64_t divergence_iterations = 0; ///< divergence-free solve: velocity corrections
+  double density_error = 0;     ///< mean predicted compression the density solve ended with
+  double density_error_max = 0; ///< its largest predicted compression
+  double divergence_error =
+      0; ///< mean compression rate x dt / rho0 the divergence solve ended with
+  bool density_capped = false; ///< the density solve stopped at its cap above its tolerance
+  bool divergence_capped = false;
+};
+
 /// The pressure solve. One instance per solver, chosen from the scene.
 template <typename Real> class PressureSolver {
 public:
   virtual ~PressureSolver() = default;
-  /// The method's name ("wcsph").
+  /// The method's name ("wcsph", "dfsph").
   virtual const char* name() const = 0;
   /// The signal speed of the CFL condition dt <= lambda h / (c + v_max), m/s (WCSPH: the
-  /// speed of sound of its equation of state).
+  /// speed of sound of its equation of state; DFSPH: 0, the flow speed alone).
   virtual double signal_speed() const = 0;
-  /// Fills core.fluid.pterm for every fluid particle from the density pass's core.fluid.rho.
+  /// The sound speed c of the artificial viscosity's alpha c h, m/s.
+  virtual double viscosity_sound_speed() const = 0;
+  /// Whether the fused force pass applies the pressure force (WCSPH) or the solver itself does.
+  virtual bool pressure_in_force_pass() const = 0;
+  /// Per-particle columns the solver keeps from step to step (FluidParticles::solver_state:
+  /// sorted, emitted, removed and checkpointed with the particles).
+  virtual std::size_t state_columns() const = 0;
+  /// The stage after the density pass: fills core.fluid.pterm (WCSPH: the Tait equation; DFSPH:
+  /// the factors alpha and, once a step has been taken, the divergence-free solve).
   virtual void solve(SolverCore<Real>& core) = 0;
+  /// After a restore: what solve() derives from the state (WCSPH: the pressure; DFSPH: the
+  /// factors and the frames' pressure), without changing the state.
+  virtual void refresh(SolverCore<Real>& core) = 0;
+  /// The start of an interval the frames' pressure covers (Solver::advance_to): DFSPH reports
+  /// the mean pressure over the steps since, WCSPH the pressure of the state.
+  virtual void begin_interval(SolverCore<Real>&) {}
+  /// One step of dt seconds (the caller advances the time and checks the result).
+  virtual void advance(SolverCore<Real>& core, double dt) = 0;
+  /// What the last step's solves did.
+  virtual const SolveReport& last_solve() const = 0;
 };
 
-/// The pressure solver the scene asks for (WCSPH, wcsph.h).
+/// The pressure solver the scene asks for (pressure_solvers.h).
 template <typename Real> std::unique_ptr<PressureSolver<Real>> make_pressure_solver(const Scene&);
 
 } // namespace tait::sim

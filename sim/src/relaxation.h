@@ -92,6 +92,11 @@ template <typename Real> void relax_overlaps(SolverCore<Real>& core) {
     f.vy[i] = v0[3 * f.id[i] + 1];
     f.vz[i] = v0[3 * f.id[i] + 2];
   }
+  // The pressure solver starts afresh (DFSPH: no warm start from the pseudo-steps' pressures).
+  core.last_dt = 0;
+  core.pressure_interval = 0;
+  for (std::size_t k = 0; k < f.solver_state_count; ++k)
+    std::fill(f.solver_state[k].data(), f.solver_state[k].data() + f.n, Real(0));
   evaluate_forces(core);
   core.counters = saved;
   core.counters.relaxation_steps = taken;

@@ -26,6 +26,7 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
   result.particle_mass = solver.particle_mass();
   result.stiffness = scene.material.stiffness;
   result.speed_of_sound = solver.speed_of_sound();
+  result.pressure_solver = solver.pressure_solver();
   result.surface_tension_sigma = solver.surface_tension_sigma();
   result.surface_tension_coefficient = solver.surface_tension_coefficient();
   result.memory_bytes = solver.memory_bytes();
@@ -51,6 +52,13 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
       record.dt_min = report.dt_min;
       record.dt_max = report.dt_max;
       record.dt_floor_hits = report.dt_floor_hits;
+      const double steps = report.steps > 0 ? double(report.steps) : 1.0;
+      record.density_iterations_mean = double(report.density_iterations) / steps;
+      record.density_iterations_max = report.density_iterations_max;
+      record.divergence_iterations_mean = double(report.divergence_iterations) / steps;
+      record.divergence_iterations_max = report.divergence_iterations_max;
+      record.solver_density_error = report.solver_density_error_max;
+      record.iteration_cap_hits = report.iteration_cap_hits;
       const auto most = std::max_element(report.limits.begin(), report.limits.end());
       record.dt_limit = step_limit_name(static_cast<StepLimit>(most - report.limits.begin()));
     }

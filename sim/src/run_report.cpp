@@ -29,6 +29,12 @@ template <class Record, class Visit> void frame_record_fields(Record& r, Visit&&
   visit("removed", r.removed);
   visit("emitted", r.emitted);
   visit("wall_clamps", r.wall_clamps);
+  visit("density_iterations_mean", r.density_iterations_mean);
+  visit("density_iterations_max", r.density_iterations_max);
+  visit("divergence_iterations_mean", r.divergence_iterations_mean);
+  visit("divergence_iterations_max", r.divergence_iterations_max);
+  visit("solver_density_error", r.solver_density_error);
+  visit("iteration_cap_hits", r.iteration_cap_hits);
   visit("wall_seconds", r.wall_seconds);
 }
 
@@ -76,6 +82,11 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
   doc["pressure_force"] =
       scene.solver.pressure_form == PressureForm::average ? "average" : "density_weighted";
   doc["precision"] = scene.solver.precision == Precision::double_precision ? "double" : "float";
+  doc["pressure_solver"] = pressure_solver_name(scene.solver.pressure_solver);
+  if (scene.solver.pressure_solver == PressureSolverKind::dfsph) {
+    doc["density_tolerance"] = scene.solver.density_tolerance;
+    doc["divergence_tolerance"] = scene.solver.divergence_tolerance;
+  }
   doc["stiffness"] = result.stiffness;
   doc["stiffness_source"] = scene.material.stiffness_source;
   doc["speed_of_sound"] = result.speed_of_sound;

@@ -51,6 +51,10 @@ std::vector<std::array<double, 2>> nozzle_lattice(const Emitter& e, double s) {
   return points;
 }
 
+const char* pressure_solver_name(PressureSolverKind kind) {
+  return kind == PressureSolverKind::dfsph ? "dfsph" : "wcsph";
+}
+
 int TimeSettings::frame_count() const {
   return static_cast<int>(std::llround(duration * fps)) + 1;
 }
@@ -127,9 +131,10 @@ Scene parse_scene(const std::string& text, const std::string& file) {
   s.gravity = top.vec3("gravity", s.gravity);
   parse_colliders(top, s, file);
   parse_emitters(top, s, file);
+  // The solver before the material: which material keys are allowed depends on it.
+  parse_solver(top, s, file);
   parse_material(top, s, file);
   parse_time(top, s, file);
-  parse_solver(top, s, file);
   // Memory, estimated before anything is allocated: fluid lattice points (volume / dx^3) and,
   // with walls, one layer of boundary particles on the container faces (area / dx^2).
   check_memory(s, fluid_volume, file);

@@ -91,6 +91,29 @@ void parse_wall_friction(const ObjectReader& m, Scene& s, const std::string& fil
   }
 }
 
+// The expected largest speed of a scene, m/s: the dam-break front speed of shallow-water theory,
+// 2 sqrt(g H) (Ritter 1892), for the height H of the highest fluid point (or nozzle) above the
+// container floor, plus the largest initial (or nozzle) speed. It is sqrt(2) times the free-fall
+// speed sqrt(2 g H), which this estimate used before and which real flows exceed by 2-2.5x at
+// fronts and splashes (measured: 5.0 m/s in a 0.3 m dam break, free fall 2.4 m/s), so that a
+// scene's density_error was overshot about 4-fold locally (33% peak compression at eta = 5%).
+double expected_max_speed(const Scene& s) {
+  double top_y = s.container_min[1], v0 = 0;
+  auto speed = [](const Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); };
+  for (const FluidBlock& b : s.fluid) {
+    top_y = std::max(top_y, b.shape == FluidBlock::Shape::box ? b.max[1] : b.center[1] + b.radius);
+    v0 = std::max(v0, speed(b.velocity));
+  }
+  // Emitted fluid: its nozzle height and its speed count as a block's.
+  for (const Emitter& em : s.emitters) {
+    top_y = std::max(top_y, em.center[1]);
+    v0 = std::max(v0, speed(em.velocity));
+  }
+  return 2 * std::sqrt(speed(s.gravity) * (top_y - s.container_min[1])) + v0;
+}
+
+// WCSPH's equation of state: the Tait stiffness from whichever of stiffness, speed_of_sound and
+// density_error the scene gives (density_error by default).
 void parse_stiffness(const ObjectReader& m, Scene& s, const std::string& file) {
   Material& mat = s.material;
   const int given =
@@ -111,30 +134,6 @@ void parse_stiffness(const ObjectReader& m, Scene& s, const std::string& file) {
     const double eta = m.number("density_error", kDefaultDensityError);
     require(eta > 0 && eta < 1, file, "material.density_error",
             "must lie in (0, 1) (a fraction, 0.01 = 1%)");
-    // Default expected speed: the dam-break front speed of shallow-water theory, 2 sqrt(g H)
-    // (Ritter 1892), for the height H of the highest fluid point above the container floor,
-    // plus the largest initial speed. It is sqrt(2) times the free-fall speed sqrt(2 g H),
-    // which this estimate used before and which real flows exceed by 2-2.5x at fronts and
-    // splashes (measured: 5.0 m/s in a 0.3 m dam break, free fall 2.4 m/s), so that a scene's
-    // density_error was overshot about 4-fold locally (33% peak compression at eta = 5%).
-    double top_y = s.container_min[1], v0 = 0;
-    for (const FluidBlock& b : s.fluid) {
-      top_y =
-          std::max(top_y, b.shape == FluidBlock::Shape::box ? b.max[1] : b.center[1] + b.radius);
-      v0 = std::max(v0, std::sqrt(b.velocity[0] * b.velocity[0] + b.velocity[1] * b.velocity[1] +
-                                  b.velocity[2] * b.velocity[2]));
-    }
-    // Emitted fluid: its nozzle height and its speed count as a block's.
-    for (const Emitter& em : s.emitters) {
-      top_y = std::max(top_y, em.center[1]);
-      v0 =
-          std::max(v0, std::sqrt(em.velocity[0] * em.velocity[0] + em.velocity[1] * em.velocity[1] +
-                                 em.velocity[2] * em.velocity[2]));
-    }
-    const double g = std::sqrt(s.gravity[0] * s.gravity[0] + s.gravity[1] * s.gravity[1] +
-                               s.gravity[2] * s.gravity[2]);
-    const double fall = 2 * std::sqrt(g * (top_y - s.container_min[1])) + v0;
-    mat.max_speed = m.number("max_speed", fall);
     require(mat.max_speed > 0, file, "material.max_speed",
             "must be positive (m/s); the scene has no gravity or motion to estimate it from");
     // Becker & Teschner 2007, sec. 4: c_s = v_max / sqrt(eta), k = rho0 c_s^2 / gamma.
@@ -146,6 +145,15 @@ void parse_stiffness(const ObjectReader& m, Scene& s, const std::string& file) {
     require(!m.has("max_speed"), file, "material.max_speed", "is used only with density_error");
   // Speed of sound of the Tait equation: c_s^2 = dp/drho at rho0 = gamma k / rho0.
   mat.speed_of_sound = std::sqrt(gamma * mat.stiffness / rho0);
+}
+
+// DFSPH has no equation of state: its keys are refused, naming the one given.
+void refuse_equation_of_state(const ObjectReader& m, const std::string& file) {
+  for (const char* key :
+       {"stiffness", "speed_of_sound", "density_error", "exponent", "negative_pressure"})
+    require(!m.has(key), file, std::string("material.") + key,
+            "belongs to WCSPH's equation of state; solver.pressure_solver is \"dfsph\", whose "
+            "accuracy is solver.density_tolerance");
 }
 
 } // namespace
@@ -176,7 +184,13 @@ void parse_material(const ObjectReader& top, Scene& s, const std::string& file) 
             "the effect \"artificial_viscosity\" is listed, so alpha must be positive");
   parse_surface_tension(m, s, file);
   parse_wall_friction(m, s, file);
-  parse_stiffness(m, s, file);
+  mat.max_speed = m.number("max_speed", expected_max_speed(s));
+  require(!m.has("max_speed") || mat.max_speed > 0, file, "material.max_speed",
+          "must be positive (m/s)");
+  if (s.solver.pressure_solver == PressureSolverKind::dfsph)
+    refuse_equation_of_state(m, file);
+  else
+    parse_stiffness(m, s, file);
 }
 
 } // namespace tait::sim::scene_parse

@@ -128,9 +128,9 @@ double parse_fluid(const ObjectReader& top, Scene& s, const std::string& file);
 void parse_effects(const ObjectReader& top, Scene& s, const std::string& file);
 void parse_colliders(const ObjectReader& top, Scene& s, const std::string& file);
 void parse_emitters(const ObjectReader& top, Scene& s, const std::string& file);
+void parse_solver(const ObjectReader& top, Scene& s, const std::string& file);
 void parse_material(const ObjectReader& top, Scene& s, const std::string& file);
 void parse_time(const ObjectReader& top, Scene& s, const std::string& file);
-void parse_solver(const ObjectReader& top, Scene& s, const std::string& file);
 /// Refuses a scene whose particles would not fit in memory or in int32 ids.
 void check_memory(const Scene& s, double fluid_volume, const std::string& file);
 void parse_reconstruction(const ObjectReader& top, Scene& s, const std::string& file);

@@ -28,6 +28,8 @@ constexpr double kMinSupportSpacings = 1.5;
 constexpr double kMaxSupportSpacings = 4.0;
 
 void parse_time(const ObjectReader& top, Scene& s, const std::string& file) {
+  if (s.solver.pressure_solver == PressureSolverKind::dfsph)
+    s.time.force_factor = kDfsphForceFactor;
   if (!top.has("time")) return;
   const ObjectReader t =
       top.object("time", {"duration", "fps", "cfl", "force_factor", "viscous_factor",
@@ -59,10 +61,45 @@ void parse_time(const ObjectReader& top, Scene& s, const std::string& file) {
   require(ts.dt_max >= ts.dt_min, file, "time.dt_max", "must be at least time.dt_min (s)");
 }
 
+namespace {
+
+// DFSPH's keys: its tolerances and iteration caps, refused with WCSPH.
+void parse_dfsph_settings(const ObjectReader& v, Scene& s, const std::string& file) {
+  SolverSettings& ss = s.solver;
+  const bool dfsph = ss.pressure_solver == PressureSolverKind::dfsph;
+  for (const char* key : {"density_tolerance", "divergence_tolerance", "max_density_iterations",
+                          "max_divergence_iterations"})
+    require(dfsph || !v.has(key), file, std::string("solver.") + key,
+            "belongs to solver.pressure_solver \"dfsph\"; WCSPH's accuracy is "
+            "material.density_error");
+  if (dfsph)
+    require(ss.pressure_form == PressureForm::density_weighted, file, "solver.pressure_force",
+            "DFSPH applies its pressure in the density-weighted form (Bender & Koschier 2017); "
+            "\"average\" is WCSPH's");
+  ss.density_tolerance = v.number("density_tolerance", ss.density_tolerance);
+  require(ss.density_tolerance > 0 && ss.density_tolerance < 0.1, file, "solver.density_tolerance",
+          "must lie in (0, 0.1) (a fraction, 0.001 = 0.1%)");
+  ss.divergence_tolerance = v.number("divergence_tolerance", ss.divergence_tolerance);
+  require(ss.divergence_tolerance > 0 && ss.divergence_tolerance < 0.1, file,
+          "solver.divergence_tolerance", "must lie in (0, 0.1) (a fraction per step)");
+  auto count = [&](const char* key, int fallback) {
+    const double n = v.number(key, fallback);
+    require(n >= 1 && n <= 10000 && n == std::floor(n), file, std::string("solver.") + key,
+            "must be a whole number of iterations from 1 to 10000");
+    return static_cast<int>(n);
+  };
+  ss.max_density_iterations = count("max_density_iterations", ss.max_density_iterations);
+  ss.max_divergence_iterations = count("max_divergence_iterations", ss.max_divergence_iterations);
+}
+
+} // namespace
+
 void parse_solver(const ObjectReader& top, Scene& s, const std::string& file) {
   if (!top.has("solver")) return;
   const ObjectReader v =
-      top.object("solver", {"kernel", "pressure_force", "precision", "support_radius"});
+      top.object("solver", {"kernel", "pressure_force", "precision", "support_radius",
+                            "pressure_solver", "density_tolerance", "divergence_tolerance",
+                            "max_density_iterations", "max_divergence_iterations"});
   SolverSettings& ss = s.solver;
   ss.kernel = v.string("kernel", "cubic_spline", false, {"cubic_spline", "muller"}) == "muller"
                   ? KernelFamily::muller
@@ -79,6 +116,10 @@ void parse_solver(const ObjectReader& top, Scene& s, const std::string& file) {
           file, "solver.support_radius",
           "must lie in [" + format_number(kMinSupportSpacings) + ", " +
               format_number(kMaxSupportSpacings) + "] particle spacings");
+  ss.pressure_solver = v.string("pressure_solver", "wcsph", false, {"wcsph", "dfsph"}) == "dfsph"
+                           ? PressureSolverKind::dfsph
+                           : PressureSolverKind::wcsph;
+  parse_dfsph_settings(v, s, file);
 }
 
 void check_memory(const Scene& s, double fluid_volume, const std::string& file) {

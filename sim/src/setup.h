@@ -12,11 +12,11 @@
 #include "effects/surface_tension.h"
 #include "neighbours.h"
 #include "pressure_solver.h"
+#include "pressure_solvers.h"
 #include "relaxation.h"
 #include "sources.h"
 #include "stats.h"
 #include "step.h"
-#include "wcsph.h"
 
 namespace tait::sim {
 
@@ -57,6 +57,14 @@ void load_fluid(SolverCore<Real>& core, const std::vector<Vec3>& positions,
   if (SurfaceTensionTerm<Real, CubicSplineSet<Real>>::needs_normals(core.scene))
     for (Column<Real>* c : {&f.nx, &f.ny, &f.nz})
       c->allocate(capacity, stagger++);
+  // The pressure solver's own columns (DFSPH: its factors, its iteration's pressures and the
+  // warm start it keeps), zeroed.
+  f.solver_state_count = core.pressure->state_columns();
+  for (std::size_t k = 0; k < f.solver_state_count; ++k)
+    f.solver_state[k].allocate(capacity, stagger++);
+  if (f.solver_state_count > 0)
+    for (Column<Real>* c : {&f.alpha, &f.solve_scratch})
+      c->allocate(capacity, stagger++);
   setup_emitters(core);
   for (std::size_t i = 0; i < f.n; ++i) {
     f.x[i] = Real(positions[i][0]);
@@ -92,6 +100,7 @@ template <typename Real> void setup_core(SolverCore<Real>& core, InitialState st
       core.gravity[a] = Real(scene.gravity[a]);
   core.pressure = make_pressure_solver<Real>(scene);
   core.signal_speed = core.pressure->signal_speed();
+  core.viscosity_sound_speed = core.pressure->viscosity_sound_speed();
   core.mass = lattice_particle_mass(core);
   core.sigma = surface_tension_sigma(scene, core.mass);
   core.surface_tension = surface_tension_coefficient(scene, core.mass);

@@ -49,6 +49,9 @@ double Solver::support_radius() const {
 double Solver::speed_of_sound() const {
   return impl_->speed_of_sound();
 }
+std::string Solver::pressure_solver() const {
+  return impl_->pressure_solver();
+}
 
 double Solver::surface_tension_sigma() const {
   return impl_->surface_tension_sigma();

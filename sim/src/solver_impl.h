@@ -45,6 +45,7 @@ public:
   virtual std::size_t boundary_count() const = 0;
   virtual double particle_mass() const = 0;
   virtual double speed_of_sound() const = 0;
+  virtual std::string pressure_solver() const = 0;
   virtual double surface_tension_sigma() const = 0;
   virtual double surface_tension_coefficient() const = 0;
   virtual const Scene& scene() const = 0;
@@ -108,6 +109,7 @@ public:
   std::size_t boundary_count() const override { return core_.boundary.n; }
   double particle_mass() const override { return core_.mass; }
   double speed_of_sound() const override { return core_.signal_speed; }
+  std::string pressure_solver() const override { return core_.pressure->name(); }
   double surface_tension_sigma() const override { return core_.sigma; }
   double surface_tension_coefficient() const override { return core_.surface_tension; }
   const Scene& scene() const override { return core_.scene; }
@@ -228,7 +230,7 @@ private:
       if (order[i] != i) throw InputError("checkpoint: particles not in cell order (damaged)");
     f.grid.attach(f.x.data(), f.y.data(), f.z.data(), Real(core_.H));
     density_stage(core_);
-    core_.pressure->solve(core_);
+    core_.pressure->refresh(core_);
     core_.counters = saved;
   }
 

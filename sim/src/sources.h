@@ -103,6 +103,8 @@ template <typename Real> void emit(SolverCore<Real>& core, double dt) {
         f.x[n] = Real(p[0]), f.y[n] = Real(p[1]), f.z[n] = Real(p[2]);
         f.vx[n] = Real(z.velocity[0]), f.vy[n] = Real(z.velocity[1]), f.vz[n] = Real(z.velocity[2]);
         f.ax[n] = f.ay[n] = f.az[n] = Real(0);
+        for (std::size_t c = 0; c < f.solver_state_count; ++c)
+          f.solver_state[c][n] = Real(0);
         f.iscratch[n] = 0; // not marked for removal
         f.id[n] = static_cast<std::int32_t>(f.id_limit++);
         ++f.n;
@@ -126,6 +128,8 @@ template <typename Real> void remove_departed(SolverCore<Real>& core) {
       f.x[kept] = f.x[i], f.y[kept] = f.y[i], f.z[kept] = f.z[i];
       f.vx[kept] = f.vx[i], f.vy[kept] = f.vy[i], f.vz[kept] = f.vz[i];
       f.id[kept] = f.id[i];
+      for (std::size_t c = 0; c < f.solver_state_count; ++c)
+        f.solver_state[c][kept] = f.solver_state[c][i];
     }
     ++kept;
   }

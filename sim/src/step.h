@@ -1,13 +1,14 @@
 // One time step, made of named stages (docs/architecture.md, "The solver step"):
-//   integrate     v += a dt/2; x += v dt, the container's clamps      (integrate.h, boundaries.h)
+//   integrate     kick and drift, the container's clamps               (integrate.h, boundaries.h)
 //   boundaries    the mesh colliders' guard                            (boundaries.h)
 //   sources       emitters add fluid, open faces remove what left      (sources.h)
 //   neighbours    stable counting sort by cell                         (neighbours.h)
 //   density       rho by summation, walls included                     (density.h)
-//   pressure      the pressure solve: density -> pressure term         (pressure_solver.h)
+//   pressure      the pressure solve                                   (pressure_solver.h)
 //   forces        every active pair term fused in one pass             (forces.h)
-//   integrate     v += a dt/2; extremes for the next dt; finite check  (integrate.h, stats.h)
-// and the loop that advances to a time with adaptive steps (time_step.h) landing exactly on it.
+// in the order the pressure solver's method takes them (PressureSolver::advance: wcsph.h,
+// dfsph.h); then the extremes for the next dt and the finite check (stats.h). And the loop that
+// advances to a time with adaptive steps (time_step.h) landing exactly on it.
 #pragma once
 
 #include <algorithm>
@@ -30,10 +31,13 @@ namespace tait::sim {
 /// The step the criteria allow now (time_step.h), and what limited it. Emitters count with their
 /// speed from the start: the particles a step emits are not in v2max yet when it is chosen.
 template <typename Real> double choose_dt(const SolverCore<Real>& core, StepLimit& limit) {
-  const StepInputs in{
-      core.scene.time, core.scene,        core.h,
-      core.rho0,       core.signal_speed, std::max(std::sqrt(core.v2max), core.emitter_speed),
-      core.sigma};
+  StepInputs in{core.scene.time, core.scene};
+  in.h = core.h;
+  in.rho0 = core.rho0;
+  in.signal_speed = core.signal_speed;
+  in.viscosity_sound_speed = core.viscosity_sound_speed;
+  in.max_speed = std::max(std::sqrt(core.v2max), core.emitter_speed);
+  in.sigma = core.sigma;
   return choose_dt(in, std::sqrt(core.a2max), limit);
 }
 
@@ -44,16 +48,18 @@ template <typename Real> void evaluate_forces(SolverCore<Real>& core) {
   force_stage(core);
 }
 
-/// One step of dt seconds (the time is advanced by the caller).
-template <typename Real> void do_step(SolverCore<Real>& core, double dt_double) {
-  const Real dt = Real(dt_double);
-  kick_and_drift(core, dt);
+/// The stages between the drift and the density pass: the colliders' guard, the emitters and the
+/// open faces, and the sort by cell.
+template <typename Real> void after_drift(SolverCore<Real>& core, double dt) {
   if (!core.solids.empty()) core.counters.wall_clamps += guard_solids(core);
-  if (!core.nozzles.empty() && !core.relaxing) emit(core, dt_double);
+  if (!core.nozzles.empty() && !core.relaxing) emit(core, dt);
   if (core.any_open()) remove_departed(core);
   sort_by_cell(core);
-  evaluate_forces(core);
-  final_kick(core, dt);
+}
+
+/// One step of dt seconds (the time is advanced by the caller).
+template <typename Real> void do_step(SolverCore<Real>& core, double dt) {
+  core.pressure->advance(core, dt);
   ++core.steps;
   ++core.counters.steps;
   const Extremes e = reduce_extremes(core);
@@ -61,11 +67,39 @@ template <typename Real> void do_step(SolverCore<Real>& core, double dt_double) 
   take_extremes(core, e);
 }
 
+/// Adds the last step's solves to the report, and warns (once per report) when one stopped at
+/// its iteration cap above its tolerance.
+template <typename Real> void count_solves(const SolverCore<Real>& core, AdvanceReport& report) {
+  const SolveReport& s = core.pressure->last_solve();
+  report.density_iterations += s.density_iterations;
+  report.density_iterations_max = std::max(report.density_iterations_max, s.density_iterations);
+  report.divergence_iterations += s.divergence_iterations;
+  report.divergence_iterations_max =
+      std::max(report.divergence_iterations_max, s.divergence_iterations);
+  report.solver_density_error_max = std::max(report.solver_density_error_max, s.density_error);
+  const int capped = int(s.density_capped) + int(s.divergence_capped);
+  if (capped == 0) return;
+  if (report.iteration_cap_hits == 0 && core.warning) {
+    const SolverSettings& ss = core.scene.solver;
+    std::ostringstream msg;
+    msg << "step " << core.steps << " (t = " << core.time << " s): the "
+        << (s.density_capped ? "constant-density" : "divergence-free") << " solve stopped at its "
+        << (s.density_capped ? ss.max_density_iterations : ss.max_divergence_iterations)
+        << " iterations with a mean error of "
+        << 100 * (s.density_capped ? s.density_error : s.divergence_error) << "% (tolerance "
+        << 100 * (s.density_capped ? ss.density_tolerance : ss.divergence_tolerance)
+        << "%); further stops in this frame are counted in run.json";
+    core.warning(msg.str());
+  }
+  report.iteration_cap_hits += std::uint64_t(capped);
+}
+
 /// Advances exactly to `target` (s): adaptive steps, the last one landing on it.
 template <typename Real> AdvanceReport advance_to(SolverCore<Real>& core, double target) {
   AdvanceReport report;
   report.dt_min = std::numeric_limits<double>::infinity();
   bool warned = false;
+  core.pressure->begin_interval(core);
   while (core.time < target) {
     const double remaining = target - core.time;
     StepLimit limit;
@@ -94,6 +128,7 @@ template <typename Real> AdvanceReport advance_to(SolverCore<Real>& core, double
     do_step(core, dt);
     core.time = land ? target : core.time + dt;
     ++report.steps;
+    count_solves(core, report);
     ++report.limits[static_cast<std::size_t>(limit)];
     report.dt_min = std::min(report.dt_min, dt);
     report.dt_max = std::max(report.dt_max, dt);
@@ -106,6 +141,7 @@ template <typename Real> AdvanceReport advance_to(SolverCore<Real>& core, double
 template <typename Real> double single_step(SolverCore<Real>& core, double max_dt) {
   StepLimit limit;
   const double dt = std::min(choose_dt(core, limit), max_dt);
+  core.pressure->begin_interval(core);
   do_step(core, dt);
   core.time += dt;
   return dt;

@@ -15,11 +15,12 @@ namespace tait::sim {
 struct StepInputs {
   const TimeSettings& time;
   const Scene& scene;
-  double h;            ///< smoothing length H/2, m
-  double rho0;         ///< kg/m^3
-  double signal_speed; ///< the pressure solver's sound speed, m/s
-  double max_speed;    ///< fastest particle or nozzle, m/s
-  double sigma;        ///< surface tension, N/m
+  double h = 0;                     ///< smoothing length H/2, m
+  double rho0 = 0;                  ///< kg/m^3
+  double signal_speed = 0;          ///< the pressure solver's CFL sound speed, m/s
+  double viscosity_sound_speed = 0; ///< the artificial viscosity's sound speed, m/s
+  double max_speed = 0;             ///< fastest particle or nozzle, m/s
+  double sigma = 0;                 ///< surface tension, N/m
 };
 
 /// The step the criteria allow for a state whose largest acceleration is max_acceleration

@@ -1,6 +1,7 @@
-// WCSPH's pressure solve (Becker & Teschner 2007): no solve at all, the Tait equation of state
+// WCSPH (Becker & Teschner 2007): no solve at all, the Tait equation of state
 // p = k ((rho/rho0)^gamma - 1) (eq. 7) gives each particle's pressure from its density, with
-// the stiffness k chosen for the scene's density error (docs/scene-format.md).
+// the stiffness k chosen for the scene's density error (docs/scene-format.md), and the fused
+// force pass applies it. The step is kick-drift-kick leapfrog (integrate.h).
 #pragma once
 
 #include <cmath>
@@ -10,7 +11,9 @@
 #include <tbb/parallel_for.h>
 
 #include "core.h"
+#include "integrate.h"
 #include "pressure_solver.h"
+#include "step.h"
 
 namespace tait::sim {
 
@@ -61,6 +64,20 @@ public:
   }
   const char* name() const override { return "wcsph"; }
   double signal_speed() const override { return speed_of_sound_; }
+  double viscosity_sound_speed() const override { return speed_of_sound_; }
+  bool pressure_in_force_pass() const override { return true; }
+  std::size_t state_columns() const override { return 0; }
+  const SolveReport& last_solve() const override { return report_; }
+  void refresh(SolverCore<Real>& core) override { solve(core); }
+
+  /// v += a dt/2; x += v dt; sort; density, pressure and forces; v += a dt/2.
+  void advance(SolverCore<Real>& core, double dt) override {
+    kick_and_drift(core, Real(dt));
+    after_drift(core, dt);
+    evaluate_forces(core);
+    final_kick(core, Real(dt));
+  }
+
   void solve(SolverCore<Real>& core) override {
     FluidParticles<Real>& f = core.fluid;
     const bool weighted = core.density_weighted();
@@ -77,11 +94,7 @@ public:
 private:
   TaitEquation tait_;
   double speed_of_sound_;
+  SolveReport report_;
 };
-
-template <typename Real>
-std::unique_ptr<PressureSolver<Real>> make_pressure_solver(const Scene& scene) {
-  return std::make_unique<WcsphSolver<Real>>(scene);
-}
 
 } // namespace tait::sim

@@ -221,6 +221,44 @@ TEST_F(EndToEnd, KilledSimulationResumesToBitIdenticalCaches) {
   EXPECT_NE(result.err.find("scene"), std::string::npos) << result.err;
 }
 
+TEST_F(EndToEnd, KilledDfsphSimulationResumesToBitIdenticalCachesForAnyThreadCount) {
+  // The tiny scene with DFSPH: the warm-start pressures and the frames' pressure average are in
+  // the checkpoint, so a run killed after frame 2 and resumed writes the bytes of an
+  // uninterrupted run, and one thread writes the bytes of two.
+  std::string text = kTinyScene;
+  const std::string eos = R"(, "density_error": 0.01, "exponent": 7})";
+  text.replace(text.find(eos), eos.size(), "}");
+  const std::string gravity = R"("gravity": [0, -9.81, 0],)";
+  text.replace(text.find(gravity), gravity.size(),
+               gravity + R"( "solver": {"pressure_solver": "dfsph"},)");
+  const std::string scene = dir_->file("tiny_dfsph.json");
+  write_file_atomically(scene, text);
+  const std::string whole = dir_->file("dfsph_whole"), one = dir_->file("dfsph_one_thread");
+  const std::string killed = dir_->file("dfsph_killed");
+  auto result =
+      run_tait("simulate '" + scene + "' -o '" + whole + "' --quiet", dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  EXPECT_EQ(read_json(whole + "/cache/run.json")["pressure_solver"], "dfsph");
+  result = run_tait("simulate '" + scene + "' -o '" + one + "' --threads 1 --quiet",
+                    dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  result = run_tait("simulate '" + scene + "' -o '" + killed + "' --quiet", dir_->path().string(),
+                    "TAIT_FAULT_KILL_AFTER_FRAMES=3");
+  ASSERT_EQ(result.status, -1) << "the run was not killed: " << result.err;
+  result = run_tait("simulate '" + scene + "' -o '" + killed + "' --resume --quiet",
+                    dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  const auto frames = files_in(whole + "/cache", ".vdb");
+  ASSERT_EQ(frames.size(), std::size_t(kTinyFrames));
+  ASSERT_EQ(files_in(killed + "/cache", ".vdb"), frames);
+  ASSERT_EQ(files_in(one + "/cache", ".vdb"), frames);
+  for (const auto& name : frames) {
+    const std::string bytes = test::slurp(whole + "/cache/" + name);
+    EXPECT_EQ(bytes, test::slurp(killed + "/cache/" + name)) << name;
+    EXPECT_EQ(bytes, test::slurp(one + "/cache/" + name)) << name;
+  }
+}
+
 // A checkpoint written by the build before the solver-core redesign (tests/data/checkpoints:
 // the memcpy'd format "tait-checkpoint-2") is refused by --resume with one line naming its format
 // and what to do, exit 2, and nothing in the output folder is touched.

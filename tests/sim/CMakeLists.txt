@@ -19,3 +19,7 @@ tait_add_test(test_sim_surface_tension
 tait_add_test(test_sim_surface_tension_slow
   SOURCES test_surface_tension_slow.cpp surface_tension_support.cpp test_helpers.cpp
   LIBS tait_sim LABEL slow)
+# DFSPH against the WCSPH oracles (hydrostatic tank, energy, momentum, determinism, scene keys).
+tait_add_test(test_sim_dfsph SOURCES test_dfsph.cpp test_helpers.cpp LIBS tait_sim)
+tait_add_test(test_sim_dfsph_slow SOURCES test_dfsph_slow.cpp test_helpers.cpp LIBS tait_sim
+  LABEL slow)

@@ -1,7 +1,8 @@
 /// @brief Monaghan's artificial viscosity (Monaghan 1992 eq. 4.1 with beta = 0): for approaching
 /// pairs Pi_ij = -alpha c h (v_ij . x_ij) / (rho_ij (r^2 + 0.01 h^2)), a_i -= sum_j m Pi_ij
-/// grad W_ij, with rho_ij the mean density and c the pressure solver's sound speed (so it acts
-/// only with pressure). The CFL limit it needs is Monaghan 1992's
+/// grad W_ij, with rho_ij the mean density and c the pressure solver's sound speed (WCSPH's c_s,
+/// 0 without pressure; with DFSPH, which has none, the flow speed material.max_speed). The CFL
+/// limit it needs is Monaghan 1992's
 /// dt <= lambda h / (c (1 + 0.6 alpha) + v_max).
 #pragma once
 
@@ -22,7 +23,8 @@ template <typename Real, class K> struct ArtificialViscosityTerm : TermDefaults 
 
   ArtificialViscosityTerm(const SolverCore<Real>& core, const K&)
       : m(Real(core.mass)), eps2(Real(0.01 * core.h * core.h)),
-        alpha_c_h(Real(core.scene.material.artificial_viscosity * core.signal_speed * core.h)) {}
+        alpha_c_h(
+            Real(core.scene.material.artificial_viscosity * core.viscosity_sound_speed * core.h)) {}
   [[gnu::always_inline]] Sums start(const Particle<Real>&, const FluidView<Real>&) const {
     return {};
   }
@@ -43,7 +45,8 @@ template <typename Real, class K> struct ArtificialViscosityTerm : TermDefaults 
   }
 
   static double step_limit(const StepInputs& in) {
-    const double c = in.signal_speed * (1.0 + 0.6 * in.scene.material.artificial_viscosity);
+    const double c =
+        in.viscosity_sound_speed * (1.0 + 0.6 * in.scene.material.artificial_viscosity);
     return c + in.max_speed > 0 ? in.time.cfl * in.h / (c + in.max_speed)
                                 : std::numeric_limits<double>::infinity();
   }

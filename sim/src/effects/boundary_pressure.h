@@ -12,7 +12,8 @@ namespace tait::sim {
 
 template <typename Real, class K> struct BoundaryPressureTerm : TermDefaults {
   static constexpr Effect effect = Effect::walls;
-  static constexpr unsigned needs = effect_bit(Effect::pressure) | effect_bit(Effect::walls);
+  static constexpr unsigned needs =
+      effect_bit(Effect::pressure) | effect_bit(Effect::walls) | kPressureForceBit;
   static constexpr bool boundary_pairs = true;
   using Sums = LaneSums3<Real>;
 

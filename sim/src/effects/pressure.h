@@ -13,7 +13,7 @@ namespace tait::sim {
 
 template <typename Real, class K, PressureForm F> struct PressureTerm : TermDefaults {
   static constexpr Effect effect = Effect::pressure;
-  static constexpr unsigned needs = effect_bit(Effect::pressure);
+  static constexpr unsigned needs = effect_bit(Effect::pressure) | kPressureForceBit;
   static constexpr bool fluid_pairs = true;
   static constexpr bool uses_gradient = true;
   using Sums = LaneSums3<Real>;

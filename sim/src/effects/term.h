@@ -35,6 +35,10 @@
 
 namespace tait::sim {
 
+/// A force pass's bit for "the pass applies the pressure force" (not an effect: set unless the
+/// pressure solver applies the pressure itself, as DFSPH's solves do; the pressure terms need it).
+inline constexpr unsigned kPressureForceBit = 1u << 31;
+
 /// The acceleration a term adds into, m/s^2.
 template <typename Real> struct Accel { Real x = 0, y = 0, z = 0; };
 

@@ -46,13 +46,17 @@ template <unsigned Mask, class T, class... Ts> struct ActiveTerms<Mask, TermList
   using type = std::conditional_t<term_active<T>(Mask), typename Prepend<T, Rest>::type, Rest>;
 };
 
-/// Effects with a pair term (kEffectTable's pairs column): the bits a force pass is compiled for.
+/// Effects with a pair term (kEffectTable's pairs column), and the pass's own bit that says the
+/// pass applies the pressure force (set unless the pressure solver applies it itself, as DFSPH's
+/// solves do): the bits a force pass is compiled for.
+static_assert(kEffectCount < 31, "kPressureForceBit must not be an effect's");
 inline constexpr unsigned kPairEffects =
-    effects_where([](const EffectInfo& e) { return e.pairs != EffectPairs::none; });
+    effects_where([](const EffectInfo& e) { return e.pairs != EffectPairs::none; }) |
+    kPressureForceBit;
 inline constexpr int kPairEffectCount = __builtin_popcount(kPairEffects);
 
-/// The pair-effect bits of `mask` packed into 0 .. 2^kPairEffectCount - 1 (the index of the
-/// compiled pass), and back.
+/// The pair-effect bits of `mask` (and kPressureForceBit) packed into 0 .. 2^kPairEffectCount - 1
+/// (the index of the compiled pass), and back.
 constexpr unsigned pack_pair_effects(unsigned mask) {
   unsigned index = 0;
   int k = 0;

@@ -28,7 +28,16 @@ struct FrameRecord {
   std::uint64_t emitted = 0;       ///< cumulative: added by the emitters
   std::uint64_t dt_floor_hits = 0; ///< in this frame
   std::string dt_limit;            ///< what limited most of this frame's steps
-  double wall_seconds = 0;         ///< s spent simulating this frame (not writing it)
+  /// DFSPH's solves in this frame's steps (0 with WCSPH): velocity corrections per step, mean
+  /// and most, of the constant-density and the divergence-free solve; the largest mean predicted
+  /// compression a density solve ended with; the solves that stopped at their iteration cap.
+  double density_iterations_mean = 0;
+  std::uint64_t density_iterations_max = 0;
+  double divergence_iterations_mean = 0;
+  std::uint64_t divergence_iterations_max = 0;
+  double solver_density_error = 0;
+  std::uint64_t iteration_cap_hits = 0;
+  double wall_seconds = 0; ///< s spent simulating this frame (not writing it)
 };
 
 struct RunResult;
@@ -70,6 +79,7 @@ struct RunResult {
   double particle_mass = 0;         ///< kg
   double stiffness = 0;             ///< Tait k, Pa
   double speed_of_sound = 0;        ///< m/s
+  std::string pressure_solver;      ///< "wcsph" or "dfsph"
   double surface_tension_sigma = 0; ///< N/m, 0 without surface tension (surface_tension_sigma())
   double surface_tension_coefficient = 0; ///< the model coefficient used (0 without)
   std::size_t memory_bytes = 0;

@@ -32,6 +32,28 @@ enum class PressureForm {
   density_weighted,
 };
 
+/// The pressure solve (solver.pressure_solver).
+enum class PressureSolverKind {
+  /// Weakly compressible SPH (Becker & Teschner 2007): the Tait equation gives the pressure from
+  /// the density; the time step follows the speed of sound.
+  wcsph,
+  /// Divergence-free SPH (Bender & Koschier 2015, 2017): a constant-density and a divergence-free
+  /// solve make the fluid incompressible to a tolerance; the time step follows the flow speed.
+  dfsph,
+};
+
+/// DFSPH's default target for the constant-density solve: the mean predicted compression
+/// max(rho*/rho0 - 1, 0) over the fluid after the solve (docs/scene-format.md gives the
+/// measurement behind it).
+inline constexpr double kDefaultDensityTolerance = 0.001;
+/// DFSPH's default target for the divergence-free solve: the mean max(Drho/Dt, 0) dt / rho0, the
+/// compression the velocity field would cause in one step (SPlisHSPlasH's default too).
+inline constexpr double kDefaultDivergenceTolerance = 0.001;
+/// DFSPH's iteration caps: a solve that reaches them warns, naming the step (100 is ten times the
+/// iterations the corner dam break needs at the default tolerances).
+inline constexpr int kDefaultMaxDensityIterations = 100;
+inline constexpr int kDefaultMaxDivergenceIterations = 100;
+
 /// Floating-point type of the hot particle arrays.
 enum class Precision { single_precision, double_precision };
 
@@ -51,11 +73,11 @@ struct Material {
   double rest_density = 1000.0; ///< rho0, kg/m^3
   double viscosity = 0.0;       ///< dynamic viscosity mu, Pa s
   double exponent = 7.0;        ///< Tait gamma (dimensionless)
-  /// Tait stiffness k, Pa. Always filled by parse_scene from whichever of stiffness,
-  /// speed_of_sound or density_error the scene gave.
+  /// Tait stiffness k, Pa. With WCSPH always filled by parse_scene from whichever of stiffness,
+  /// speed_of_sound or density_error the scene gave; 0 with DFSPH (no equation of state).
   double stiffness = 0.0;
-  double speed_of_sound = 0.0;         ///< c_s = sqrt(gamma k / rho0), m/s (filled by parse_scene)
-  std::string stiffness_source;        ///< "stiffness", "speed_of_sound" or "density_error"
+  double speed_of_sound = 0.0;  ///< c_s = sqrt(gamma k / rho0), m/s (WCSPH; 0 with DFSPH)
+  std::string stiffness_source; ///< "stiffness", "speed_of_sound", "density_error" ("" for DFSPH)
   bool clamp_negative_pressure = true; ///< p = max(p, 0): no tensile pull at the free surface
   double artificial_viscosity = 0.0;   ///< Monaghan alpha (dimensionless), when that effect is on
   /// Dynamic viscosity of the fluid-wall coupling, Pa s, when the effect wall_friction is on
@@ -69,7 +91,10 @@ struct Material {
   SurfaceTensionModel surface_tension_model = SurfaceTensionModel::akinci;
   double surface_tension = 0.0;
   double surface_tension_target_sigma = 0.0;
-  /// Expected largest speed, m/s, used only with density_error (eta): c_s = v_max / sqrt(eta).
+  /// Expected largest speed, m/s: with WCSPH's density_error (eta), c_s = v_max / sqrt(eta); with
+  /// DFSPH, the artificial viscosity's signal speed is v_max itself. Always
+  /// filled by parse_scene (the scene's value, else the dam-break estimate, or 0 when the scene has
+  /// no gravity or motion to estimate it from).
   double max_speed = 0.0;
 };
 
@@ -77,12 +102,20 @@ struct Material {
 /// Teschner 2007's 1%, the compression at which a WCSPH fluid still looks incompressible.
 inline constexpr double kDefaultDensityError = 0.01;
 
+/// DFSPH's default time.force_factor: the constant-density solve removes what the non-pressure
+/// accelerations compress in one step, and its Jacobi iterations keep up only while that is a
+/// small fraction of the spacing (a_max dt^2 / h within ~1%). Measured in a resting 0.3 m tank at
+/// a 1 cm spacing: dt = 0.0035 s (factor 0.11) settles, 0.005 s (0.16) is crushed 40% at the
+/// floor within 0.02 s; 0.1 leaves a margin. WCSPH's 0.25 stays its default.
+inline constexpr double kDfsphForceFactor = 0.1;
+
 /// Time stepping.
 struct TimeSettings {
   double duration = 1.0;         ///< simulated time, s
   double fps = 30.0;             ///< frames per second, 1/s
   double cfl = 0.4;              ///< CFL number lambda in dt <= lambda h / (c_s + v_max)
-  double force_factor = 0.25;    ///< dt <= force_factor sqrt(h / a_max) (Monaghan 1992)
+  double force_factor = 0.25;    ///< dt <= force_factor sqrt(h / a_max) (Monaghan 1992);
+                                 ///< kDfsphForceFactor by default with DFSPH
   double viscous_factor = 0.125; ///< dt <= viscous_factor h^2 rho0 / mu (Monaghan 1992)
   /// dt <= capillary_factor sqrt(rho0 h^3 / (2 pi sigma)) with surface tension on, sigma
   /// from surface_tension_sigma() (the capillary-wave limit of Brackbill, Kothe & Zemach 1992;
@@ -101,7 +134,17 @@ struct SolverSettings {
   PressureForm pressure_form = PressureForm::density_weighted;
   Precision precision = Precision::single_precision;
   double support_radius = 2.0; ///< kernel support radius in particle spacings
+  PressureSolverKind pressure_solver = PressureSolverKind::wcsph;
+  /// DFSPH only: the constant-density solve's target, a fraction (mean predicted compression).
+  double density_tolerance = kDefaultDensityTolerance;
+  /// DFSPH only: the divergence-free solve's target, a fraction (mean compression rate x dt).
+  double divergence_tolerance = kDefaultDivergenceTolerance;
+  int max_density_iterations = kDefaultMaxDensityIterations;       ///< DFSPH only
+  int max_divergence_iterations = kDefaultMaxDivergenceIterations; ///< DFSPH only
 };
+
+/// The scene's name of a pressure solver ("wcsph", "dfsph").
+const char* pressure_solver_name(PressureSolverKind kind);
 
 /// The "reconstruction" block, read by `tait run` (validated here so a scene is checked once).
 struct ReconstructionSettings {

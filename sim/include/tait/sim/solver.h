@@ -42,6 +42,13 @@ struct AdvanceReport {
   double dt_max = 0;                                   ///< largest step, s
   std::array<std::uint64_t, kStepLimitCount> limits{}; ///< steps per StepLimit
   std::uint64_t dt_floor_hits = 0;
+  /// DFSPH's solves over these steps (0 with WCSPH): velocity corrections summed and the most in
+  /// one step, for the constant-density and the divergence-free solve.
+  std::uint64_t density_iterations = 0, density_iterations_max = 0;
+  std::uint64_t divergence_iterations = 0, divergence_iterations_max = 0;
+  /// The largest mean predicted compression a constant-density solve ended with (a fraction).
+  double solver_density_error_max = 0;
+  std::uint64_t iteration_cap_hits = 0; ///< solves that stopped at their cap above tolerance
 };
 
 /// Diagnostics of the current state (all sums in double).
@@ -111,7 +118,9 @@ public:
   std::size_t boundary_count() const;
   double particle_mass() const;  ///< kg
   double support_radius() const; ///< m
-  double speed_of_sound() const; ///< m/s (0 without pressure)
+  double speed_of_sound() const; ///< m/s (0 without pressure, and with DFSPH)
+  /// The pressure solver's name ("wcsph", "dfsph").
+  std::string pressure_solver() const;
   /// surface_tension_sigma() of this scene, N/m (0 without surface tension).
   double surface_tension_sigma() const;
   /// surface_tension_coefficient() of this scene (0 without surface tension).

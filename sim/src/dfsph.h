@@ -1,0 +1,261 @@
+// DFSPH, Divergence-Free SPH (Bender & Koschier 2015, "Divergence-Free Smoothed Particle
+// Hydrodynamics", SCA; 2017, TVCG). The pressure is solved for instead of taken from an
+// equation of state, so the time step follows the flow speed (CFL on v_max alone) instead of a
+// speed of sound. One step (2017, Algorithm 1, started at the prediction):
+//   v += dt a_nonpressure                              (the last force pass's accelerations)
+//   constant-density solve: correct v until the density the drift would give is rho0 within
+//                           solver.density_tolerance (Algorithm 3)
+//   x += dt v, the container's clamps; colliders, sources, sort
+//   density, factors alpha; divergence-free solve: correct v until the density's rate of change
+//                           is zero within solver.divergence_tolerance (Algorithm 2)
+//   the non-pressure forces of the new state (the fused pass without the pressure force)
+// Both solves are Jacobi iterations on kappa_i (2017 eqs. 10-12): kappa_i = (rho*_i - rho0)
+// alpha_i / dt^2 and kappa^v_i = (D rho_i / Dt) alpha_i / dt from the predicted compression
+// (only compression is corrected: a particle short of neighbours at the free surface is not
+// pulled back), each warm-started with half the previous step's kappa (as SPlisHSPlasH does),
+// and each stops on the mean
+// error over the fluid (and, for the density, the largest), deterministic reductions, so the
+// iteration counts and the results are the same for any thread count.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "tait/numbers.h"
+
+#include "core.h"
+#include "density.h"
+#include "dfsph_passes.h"
+#include "integrate.h"
+#include "pressure_solver.h"
+#include "step.h"
+
+namespace tait::sim {
+
+// Iterations each solve takes at least (SPlisHSPlasH's minimum for the density solve, 2): the
+// warm start alone can meet a mean tolerance while a few particles are being squeezed, and one
+// Jacobi correction is exact only for a particle whose neighbours do not move.
+inline constexpr int kMinDensityIterations = 0;
+inline constexpr int kMinDivergenceIterations = 0;
+// The constant-density solve also stops only when its largest predicted compression is within
+// this many times the mean tolerance (1% at the default 0.1%): the mean over a large calm body
+// hides a splash being crushed against a wall, and a particle left 10-20% compressed for a few
+// steps is shot out when its pressure finally comes (measured in a 0.3 m dam break: 25 m/s
+// particles from a 4.6 m/s splash into the ceiling before this bound, none after).
+inline constexpr double kLargestDensityErrorFactor = 10.0;
+// Fraction of the previous step's pressure a solve starts from (SPlisHSPlasH's warm start: the
+// whole of it overshoots where the flow has changed since). Both solves take it: without it the
+// divergence-free solve (0.3 iterations a step on average) saves two passes a step (measured on
+// corner_dam_break_preview's first 0.5 s: 10.8 s against 12.1 s), but the 1 cm hydrostatic tank
+// then holds 9% of its peak kinetic energy after 1.5 s instead of settling below 5%.
+inline constexpr double kDensityWarmStart = 0.5;
+inline constexpr double kDivergenceWarmStart = 0.5;
+// The divergence-free solve leaves alone particles with fewer neighbours than this fraction of a
+// full neighbourhood (4/3 pi (H/dx)^3; 20 of 33 at H = 2 spacings, SPlisHSPlasH's 20): at the free
+// surface the kernel deficit would read as expansion that is not there.
+inline constexpr double kDivergenceNeighbourFraction = 0.6;
+
+template <typename Real> class DfsphSolver final : public PressureSolver<Real> {
+  // solver_state columns: 0 the density solve's kappa, 1 the divergence solve's, 2 the sum of
+  // dt (kappa + kappa^v) over the interval the frames' pressure averages.
+  static constexpr std::size_t kImpulse = 2;
+
+public:
+  explicit DfsphSolver(const Scene& scene)
+      // No sound speed: the artificial viscosity's c is the flow speed. The speed of a WCSPH fluid
+      // as compressible as the tolerance, v_max / sqrt(tol), would bring back WCSPH's step
+      // through the term's CFL limit (measured: 2,838 steps for 0.15 s of a small scene with
+      // every effect, CFL-limited at 3e-5 s).
+      : settings_(scene.solver), viscosity_sound_speed_(scene.material.max_speed) {
+    const double cells = scene.solver.support_radius;
+    min_neighbours_ =
+        static_cast<int>(kDivergenceNeighbourFraction * 4.0 / 3.0 * kPi * cells * cells * cells);
+  }
+  const char* name() const override { return "dfsph"; }
+  double signal_speed() const override { return 0.0; }
+  double viscosity_sound_speed() const override { return viscosity_sound_speed_; }
+  bool pressure_in_force_pass() const override { return false; }
+  std::size_t state_columns() const override { return 3; }
+  const SolveReport& last_solve() const override { return report_; }
+
+  /// After the density pass: the factors and, once a step has been taken, the divergence-free
+  /// solve on the velocities.
+  void solve(SolverCore<Real>& core) override {
+    factors(core);
+    if (core.last_dt > 0) divergence_solve(core, core.last_dt);
+  }
+
+  void refresh(SolverCore<Real>& core) override {
+    factors(core);
+    frame_pressure(core, 0.0);
+  }
+
+  void begin_interval(SolverCore<Real>& core) override {
+    FluidParticles<Real>& f = core.fluid;
+    std::fill(f.solver_state[kImpulse].data(), f.solver_state[kImpulse].data() + f.n, Real(0));
+    core.pressure_interval = 0;
+  }
+
+  void advance(SolverCore<Real>& core, double dt) override {
+    report_ = SolveReport{};
+    kick(core, Real(dt));
+    density_solve(core, dt);
+    drift(core, Real(dt));
+    after_drift(core, dt);
+    core.last_dt = dt;
+    evaluate_forces(core);
+    frame_pressure(core, dt);
+  }
+
+private:
+  // fn(kernels, walls) with the scene's kernel set and walls as std::bool_constant.
+  template <class Fn> static void with_walls(SolverCore<Real>& core, Fn&& fn) {
+    with_kernels(core, [&](const auto& kernels) {
+      if (core.has(Effect::walls))
+        fn(kernels, std::true_type{});
+      else
+        fn(kernels, std::false_type{});
+    });
+  }
+
+  // Starts a solve from `fraction` of the previous step's kappa (`state`): applies it and keeps
+  // it as the new total (no warm start at 0: the totals start from 0 and no pass is run). Kappa,
+  // not kappa dt^2, is what carries over: the pressure that holds a column up does not change
+  // with the step. Not gated by the particle's predicted compression as SPlisHSPlasH's is:
+  // measured, the gate (a rate pass per solve) changed nothing in the hard cases' impacts (a
+  // block thrown at a wall at 20 m/s: 80.7 m/s fastest particle with it, 80.8 without) and left
+  // the 1 cm hydrostatic tank at 13% of its peak kinetic energy instead of 4%.
+  void warm_start(SolverCore<Real>& core, std::size_t state, double dt, double fraction) {
+    FluidParticles<Real>& f = core.fluid;
+    Column<Real>& total = f.solver_state[state];
+    if (fraction == 0) {
+      std::fill(total.data(), total.data() + f.n, Real(0));
+      return;
+    }
+    const Real w = Real(fraction);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, f.n, kGrain * 4),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                          total[i] *= w;
+                          f.solve_scratch[i] = total[i] * f.inv_rho[i];
+                        }
+                      });
+    kick_pressure(core, dt, state, false);
+  }
+
+  // v -= dt grad(pressure of solve_scratch = kappa / rho); adds kappa to the total if `accumulate`.
+  void kick_pressure(SolverCore<Real>& core, double dt, std::size_t state, bool accumulate) {
+    FluidParticles<Real>& f = core.fluid;
+    Column<Real>& total = f.solver_state[state];
+    with_walls(core, [&](const auto& kernels, auto walls) {
+      pressure_kick_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(
+          core, kernels, Real(dt), [&](std::size_t i) {
+            if (accumulate) total[i] += f.solve_scratch[i] * f.rho[i];
+          });
+    });
+  }
+
+  // The mean and the largest, over the fluid, of a rate pass's rule.
+  template <class Rule> SolveError rate_error(SolverCore<Real>& core, Rule&& rule) {
+    SolveError e;
+    with_walls(core, [&](const auto& kernels, auto walls) {
+      e = density_rate_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(
+          core, kernels, rule);
+    });
+    if (core.fluid.n > 0) e.mean /= double(core.fluid.n);
+    return e;
+  }
+
+  // Bender & Koschier 2017, Algorithm 3: rho*_i = rho_i + dt S_i, kappa_i = max(rho*_i - rho0, 0)
+  // alpha_i / dt^2, until the mean of max(rho*_i / rho0 - 1, 0) is within the tolerance and the
+  // largest within kLargestDensityErrorFactor times it, after at least kMinDensityIterations.
+  void density_solve(SolverCore<Real>& core, double dt) {
+    FluidParticles<Real>& f = core.fluid;
+    const double dt2 = dt * dt, rho0 = core.rho0;
+    const double tolerance = settings_.density_tolerance;
+    auto rule = [&](std::size_t i, double S, int) {
+      const double compression = std::max(double(f.rho[i]) + dt * S - rho0, 0.0);
+      f.solve_scratch[i] = Real(compression * double(f.alpha[i]) / dt2 * double(f.inv_rho[i]));
+      return compression / rho0;
+    };
+    warm_start(core, 0, dt, kDensityWarmStart);
+    for (;;) {
+      const SolveError e = rate_error(core, rule);
+      report_.density_error = e.mean;
+      report_.density_error_max = e.largest;
+      const bool met = e.mean <= tolerance && e.largest <= kLargestDensityErrorFactor * tolerance;
+      if (met && report_.density_iterations >= std::uint64_t(kMinDensityIterations)) break;
+      if (report_.density_iterations >= std::uint64_t(settings_.max_density_iterations)) {
+        report_.density_capped = !met;
+        break;
+      }
+      kick_pressure(core, dt, 0, true);
+      ++report_.density_iterations;
+    }
+  }
+
+  // Bender & Koschier 2017, Algorithm 2: kappa^v_i = max(D rho_i / Dt, 0) alpha_i / dt, until the
+  // mean of max(D rho_i / Dt, 0) dt / rho0 is within the tolerance, after at least
+  // kMinDivergenceIterations.
+  void divergence_solve(SolverCore<Real>& core, double dt) {
+    FluidParticles<Real>& f = core.fluid;
+    const double rho0 = core.rho0;
+    auto rule = [&](std::size_t i, double S, int neighbours) {
+      const double rate = neighbours < min_neighbours_ ? 0.0 : std::max(S, 0.0);
+      f.solve_scratch[i] = Real(rate * double(f.alpha[i]) / dt * double(f.inv_rho[i]));
+      return rate * dt / rho0;
+    };
+    warm_start(core, 1, dt, kDivergenceWarmStart);
+    for (;;) {
+      report_.divergence_error = rate_error(core, rule).mean;
+      const bool met = report_.divergence_error <= settings_.divergence_tolerance;
+      if (met && report_.divergence_iterations >= std::uint64_t(kMinDivergenceIterations)) break;
+      if (report_.divergence_iterations >= std::uint64_t(settings_.max_divergence_iterations)) {
+        report_.divergence_capped = !met;
+        break;
+      }
+      kick_pressure(core, dt, 1, true);
+      ++report_.divergence_iterations;
+    }
+  }
+
+  void factors(SolverCore<Real>& core) {
+    with_walls(core, [&](const auto& kernels, auto walls) {
+      factor_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(core, kernels);
+    });
+  }
+
+  // The pressure frames report: the mean over the interval (begin_interval) of both solves'
+  // pressure, p_i = (kappa_i + kappa^v_i) rho_i weighted by each step's dt (pterm = p / rho^2).
+  // Both, because which of the two removes gravity's compression depends on the step; the mean,
+  // because a solve's kappa is an impulse over its step: a short step (the one landing on a
+  // frame) corrects the same standing compression with kappa ~ 1/dt^2 (measured in the
+  // hydrostatic tank: 30% above rho0 g H after a half step, within 3% after a full one). Adds a
+  // step of dt seconds first (none when 0); with no step in the interval, the last step's.
+  static void frame_pressure(SolverCore<Real>& core, double dt) {
+    FluidParticles<Real>& f = core.fluid;
+    core.pressure_interval += dt;
+    const double interval = core.pressure_interval;
+    const Real w = Real(dt), inv_interval = interval > 0 ? Real(1.0 / interval) : Real(0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, f.n, kGrain * 4),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                          const Real kappa = f.solver_state[0][i] + f.solver_state[1][i];
+                          Real& impulse = f.solver_state[kImpulse][i];
+                          impulse += w * kappa;
+                          f.pterm[i] =
+                              (interval > 0 ? impulse * inv_interval : kappa) * f.inv_rho[i];
+                        }
+                      });
+  }
+
+  SolverSettings settings_;
+  double viscosity_sound_speed_;
+  int min_neighbours_ = 0;
+  SolveReport report_;
+};
+
+} // namespace tait::sim

@@ -1,0 +1,188 @@
+// The neighbour passes of DFSPH's solves (Bender & Koschier 2015, 2017), lane-blocked like every
+// pass (lane_loop.h), over fluid and, with walls, boundary neighbours (Akinci et al. 2012:
+// boundary particle b of volume psi_b / rho0 at rest):
+//   factor_pass         alpha_i = rho_i / (|sum_j m grad W_ij + sum_b psi_b grad W_ib|^2
+//                                          + sum_j |m grad W_ij|^2)          (2017 eq. 11)
+//   density_rate_pass   S_i = m sum_j (v_i - v_j).grad W_ij + sum_b psi_b v_i.grad W_ib, the
+//                       density's rate of change (2017 eq. 9), handed to a per-particle rule
+//                       whose results are summed deterministically
+//   pressure_kick_pass  v_i -= dt (m sum_j (K_i + K_j) grad W_ij + K_i sum_b psi_b grad W_ib),
+//                       K = kappa / rho of the iteration (2017 eqs. 10, 12 with the boundary's
+//                       term of Akinci et al. 2012 eq. 10)
+// All three with the kernel set's pressure gradient (Mueller's spiky too: measured in the
+// hydrostatic tank, poly6's gradient in the rate and the factor leaves the fluid 11% expanded or
+// shaking at 76% of its peak kinetic energy, the spiky throughout at 27%).
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include "core.h"
+#include "lane_loop.h"
+
+namespace tait::sim {
+
+/// The columns a DFSPH pass reads, local to its task.
+template <typename Real> struct DfsphView {
+  const Real* __restrict x;
+  const Real* __restrict y;
+  const Real* __restrict z;
+  const Real* __restrict bx;
+  const Real* __restrict by;
+  const Real* __restrict bz;
+  const Real* __restrict psi;
+  explicit DfsphView(const SolverCore<Real>& core)
+      : x(core.fluid.x.data()), y(core.fluid.y.data()), z(core.fluid.z.data()),
+        bx(core.boundary.x.data()), by(core.boundary.y.data()), bz(core.boundary.z.data()),
+        psi(core.boundary.psi.data()) {}
+
+  /// fluid(l, lane) over the fluid candidates of (xi, yi, zi), then, with walls, wall(l, lane)
+  /// over the boundary candidates, lane-blocked (lane_loop.h).
+  template <bool kWalls, class FluidLane, class WallLane>
+  [[gnu::always_inline]] void lanes(const SolverCore<Real>& core, Real xi, Real yi, Real zi,
+                                    FluidLane&& fluid, WallLane&& wall) const {
+    typename NeighbourGrid<Real>::CandidateRows rows;
+    core.fluid.grid.candidate_rows(xi, yi, zi, Real(core.H), rows);
+    for_each_lane_block<Real>(rows, [&](std::uint32_t j0, int live) {
+      for_each_lane(j0, live, xi, yi, zi, x, y, z, fluid);
+    });
+    if constexpr (kWalls) {
+      core.boundary.grid.candidate_rows(xi, yi, zi, Real(core.H), rows);
+      for_each_lane_block<Real>(rows, [&](std::uint32_t j0, int live) {
+        for_each_lane(j0, live, xi, yi, zi, bx, by, bz, wall);
+      });
+    }
+  }
+};
+
+template <typename Real, class K, bool kWalls>
+void factor_pass(SolverCore<Real>& core, const K& kernels) {
+  FluidParticles<Real>& f = core.fluid;
+  const Real m = Real(core.mass);
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, f.n, kGrain),
+      [&](const tbb::blocked_range<std::size_t>& r) {
+        const DfsphView<Real> d(core);
+        const K kern = kernels;
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          const Real xi = d.x[i], yi = d.y[i], zi = d.z[i];
+          LaneSums3<Real> s, w;
+          LaneSums<Real> squares;
+          d.template lanes<kWalls>(
+              core, xi, yi, zi,
+              [&](int l, Lane<Real> p) {
+                const Real g = p.in ? kern.gradient_factor(p.r2, p.r) : Real(0);
+                s.x.lane[l] += g * p.dx, s.y.lane[l] += g * p.dy, s.z.lane[l] += g * p.dz;
+                squares.lane[l] += g * g * p.r2;
+              },
+              [&](int l, Lane<Real> p) {
+                const Real g = p.in ? d.psi[p.j] * kern.gradient_factor(p.r2, p.r) : Real(0);
+                w.x.lane[l] += g * p.dx, w.y.lane[l] += g * p.dy, w.z.lane[l] += g * p.dz;
+              });
+          const Real gx = m * s.x.sum() + w.x.sum();
+          const Real gy = m * s.y.sum() + w.y.sum();
+          const Real gz = m * s.z.sum() + w.z.sum();
+          const Real denominator = gx * gx + gy * gy + gz * gz + m * m * squares.sum();
+          // A particle alone has no gradient to push with: no pressure for it.
+          f.alpha[i] = denominator > Real(0) ? f.rho[i] / denominator : Real(0);
+        }
+      });
+}
+
+/// The sum (or, once divided, the mean) and the largest of a solve's per-particle errors.
+struct SolveError {
+  double mean = 0;
+  double largest = 0;
+};
+
+/// For every fluid particle, rule(i, S_i, neighbours) with S_i the density's rate of change
+/// (kg/m^3/s) and the number of fluid and boundary neighbours within the support radius; returns
+/// the sum and the largest of the rule's results (a deterministic reduction: the same for any
+/// thread count).
+template <typename Real, class K, bool kWalls, class Rule>
+SolveError density_rate_pass(SolverCore<Real>& core, const K& kernels, Rule&& rule) {
+  FluidParticles<Real>& f = core.fluid;
+  const Real m = Real(core.mass), radius2 = Real(core.H) * Real(core.H);
+  return tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<std::size_t>(0, f.n, kReduceGrain), SolveError{},
+      [&](const tbb::blocked_range<std::size_t>& r, SolveError total) {
+        const DfsphView<Real> d(core);
+        const Real* __restrict VX = f.vx.data();
+        const Real* __restrict VY = f.vy.data();
+        const Real* __restrict VZ = f.vz.data();
+        const K kern = kernels;
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          const Real xi = d.x[i], yi = d.y[i], zi = d.z[i];
+          const Real vxi = VX[i], vyi = VY[i], vzi = VZ[i];
+          LaneSums<Real> rate, wall, count;
+          d.template lanes<kWalls>(
+              core, xi, yi, zi,
+              [&](int l, Lane<Real> p) {
+                const Real g = kern.gradient_factor(p.r2, p.r);
+                const Real dv =
+                    (vxi - VX[p.j]) * p.dx + (vyi - VY[p.j]) * p.dy + (vzi - VZ[p.j]) * p.dz;
+                rate.lane[l] += p.in ? g * dv : Real(0);
+                count.lane[l] += p.in && p.r2 < radius2 ? Real(1) : Real(0);
+              },
+              [&](int l, Lane<Real> p) {
+                const Real g = kern.gradient_factor(p.r2, p.r);
+                const Real dv = vxi * p.dx + vyi * p.dy + vzi * p.dz;
+                wall.lane[l] += p.in ? d.psi[p.j] * g * dv : Real(0);
+                count.lane[l] += p.in && p.r2 < radius2 ? Real(1) : Real(0);
+              });
+          const double S = double(m * rate.sum() + wall.sum());
+          const double e = rule(i, S, static_cast<int>(count.sum()));
+          total.mean += e;
+          total.largest = std::max(total.largest, e);
+        }
+        return total;
+      },
+      [](SolveError a, const SolveError& b) {
+        a.mean += b.mean;
+        a.largest = std::max(a.largest, b.largest);
+        return a;
+      });
+}
+
+/// The velocity correction of pressures K = kappa / rho (FluidParticles::solve_scratch), applied
+/// over dt; `accumulate(i)` is called after particle i's update (the solvers sum their kappa).
+template <typename Real, class K, bool kWalls, class Accumulate>
+void pressure_kick_pass(SolverCore<Real>& core, const K& kernels, Real dt,
+                        Accumulate&& accumulate) {
+  FluidParticles<Real>& f = core.fluid;
+  const Real m = Real(core.mass);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, f.n, kGrain),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      const DfsphView<Real> d(core);
+                      const Real* __restrict KAPPA = f.solve_scratch.data();
+                      const K kern = kernels;
+                      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                        const Real xi = d.x[i], yi = d.y[i], zi = d.z[i], ki = KAPPA[i];
+                        LaneSums3<Real> s, w;
+                        d.template lanes<kWalls>(
+                            core, xi, yi, zi,
+                            [&](int l, Lane<Real> p) {
+                              const Real g = kern.gradient_factor(p.r2, p.r);
+                              const Real t = p.in ? (ki + KAPPA[p.j]) * g : Real(0);
+                              s.x.lane[l] += t * p.dx, s.y.lane[l] += t * p.dy,
+                                  s.z.lane[l] += t * p.dz;
+                            },
+                            [&](int l, Lane<Real> p) {
+                              const Real g = kern.gradient_factor(p.r2, p.r);
+                              const Real t = p.in ? d.psi[p.j] * g : Real(0);
+                              w.x.lane[l] += t * p.dx, w.y.lane[l] += t * p.dy,
+                                  w.z.lane[l] += t * p.dz;
+                            });
+                        f.vx[i] -= dt * (m * s.x.sum() + ki * w.x.sum());
+                        f.vy[i] -= dt * (m * s.y.sum() + ki * w.y.sum());
+                        f.vz[i] -= dt * (m * s.z.sum() + ki * w.z.sum());
+                        accumulate(i);
+                      }
+                    });
+}
+
+} // namespace tait::sim

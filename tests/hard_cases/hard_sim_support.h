@@ -8,6 +8,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "tait/sim/run.h"
 #include "tait/sim/scene.h"
@@ -33,8 +34,26 @@ constexpr double kFloorShareAllowed = 0.01;
 // so the smallest ratio is reported, not asserted, except where the case says so.
 constexpr double kMaxCompression = 0.3;
 
-inline Figures run(const std::string& name, const std::string& json) {
-  const Scene scene = parse_scene(json, name + ".json");
+/// The pressure solvers every case runs with (the tests are parameterised on them).
+inline const char* const kSolvers[] = {"wcsph", "dfsph"};
+
+/// The scene `json` for a pressure solver: with "dfsph", the equation-of-state keys of the
+/// material are dropped (the cases' stiff and soft fluids are WCSPH's extremes; DFSPH runs them
+/// at its default tolerance) and solver.pressure_solver is set.
+inline std::string for_solver(const std::string& json, const std::string& solver) {
+  if (solver == "wcsph") return json;
+  nlohmann::json doc = nlohmann::json::parse(json);
+  for (const char* key :
+       {"stiffness", "speed_of_sound", "density_error", "exponent", "negative_pressure"})
+    doc["material"].erase(key);
+  doc["solver"]["pressure_solver"] = solver;
+  return doc.dump();
+}
+
+inline Figures run(const std::string& solver, const std::string& case_name,
+                   const std::string& json) {
+  const std::string name = case_name + "/" + solver;
+  const Scene scene = parse_scene(for_solver(json, solver), case_name + ".json");
   RunSettings settings;
   Figures f;
   f.result = run_simulation(scene, settings);

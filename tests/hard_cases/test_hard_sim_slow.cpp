@@ -6,12 +6,16 @@
 namespace tait::sim::hard {
 namespace {
 
-TEST(HardCasesSlow, DeepColumnStandsForTenSeconds) {
+/// The slow cases with each pressure solver (kSolvers).
+class HardCasesSlow : public ::testing::TestWithParam<const char*> {};
+INSTANTIATE_TEST_SUITE_P(Solvers, HardCasesSlow, ::testing::ValuesIn(kSolvers));
+
+TEST_P(HardCasesSlow, DeepColumnStandsForTenSeconds) {
   // A 2 m column (spacing 5 cm, 624 particles) standing in a closed tank for 10 s.
-  const Figures f =
-      run("deep_column", scene(R"({"min": [0, 0, 0], "max": [0.3, 2.2, 0.3]})", 0.05,
-                               R"([{"box": {"min": [0, 0, 0], "max": [0.3, 2.0, 0.3]}}])",
-                               R"({"rest_density": 1000, "viscosity": 1.0})", 10.0, 5));
+  const Figures f = run(GetParam(), "deep_column",
+                        scene(R"({"min": [0, 0, 0], "max": [0.3, 2.2, 0.3]})", 0.05,
+                              R"([{"box": {"min": [0, 0, 0], "max": [0.3, 2.0, 0.3]}}])",
+                              R"({"rest_density": 1000, "viscosity": 1.0})", 10.0, 5));
   expect_stable(f);
   EXPECT_LT(f.ke_end, 0.1 * f.ke_first_half_max); // kinetic energy decays
   // No drift: the centre of mass (potential energy / (M g)) settles within the first seconds

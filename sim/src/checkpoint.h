@@ -177,6 +177,18 @@ std::uint64_t checkpoint_layout_digest();
 /// The format name of a layout digest ("tait-checkpoint-" and 16 hex digits).
 std::string checkpoint_format_of(std::uint64_t digest);
 
+/// The Real columns a checkpoint holds, in its order: the state columns, then the pressure
+/// solver's (checkpoint_columns()).
+template <typename Particles> auto checkpointed_columns(Particles& f) {
+  using Col = std::remove_reference_t<decltype((f.x))>; // const with a const f
+  std::vector<Col*> columns;
+  for (Col* c : f.state_columns())
+    columns.push_back(c);
+  for (std::size_t k = 0; k < f.solver_state_count; ++k)
+    columns.push_back(&f.solver_state[k]);
+  return columns;
+}
+
 template <typename Real> std::vector<char> write_checkpoint(const SolverCore<Real>& core) {
   const FluidParticles<Real>& f = core.fluid;
   CheckpointImage image;
@@ -196,12 +208,9 @@ template <typename Real> std::vector<char> write_checkpoint(const SolverCore<Rea
   CheckpointWriter writer(out);
   writer("layout", checkpoint_layout_digest());
   checkpoint_fields(writer, image);
-  for (const Column<Real>* c : f.state_columns())
+  for (const Column<Real>* c : checkpointed_columns(f))
     out.insert(out.end(), reinterpret_cast<const char*>(c->data()),
                reinterpret_cast<const char*>(c->data() + f.n));
-  for (std::size_t k = 0; k < f.solver_state_count; ++k)
-    out.insert(out.end(), reinterpret_cast<const char*>(f.solver_state[k].data()),
-               reinterpret_cast<const char*>(f.solver_state[k].data() + f.n));
   out.insert(out.end(), reinterpret_cast<const char*>(f.id.data()),
              reinterpret_cast<const char*>(f.id.data() + f.n));
   return out;
@@ -247,7 +256,7 @@ CheckpointImage read_checkpoint_image(const SolverCore<Real>& core, const std::v
                      std::to_string(f.x.size() - f.sampled));
   const std::size_t count = static_cast<std::size_t>(image.particles);
   columns_offset = reader.offset();
-  const std::size_t real_columns = 9 + f.solver_state_count;
+  const std::size_t real_columns = checkpointed_columns(f).size();
   if (bytes.size() != columns_offset + count * (real_columns * sizeof(Real) + sizeof(std::int32_t)))
     throw InputError("checkpoint: wrong size (damaged)");
   // Ids checked before anything is changed: each below id_limit and present once.
@@ -273,12 +282,8 @@ void read_checkpoint(SolverCore<Real>& core, const std::vector<char>& bytes) {
   FluidParticles<Real>& f = core.fluid;
   f.n = static_cast<std::size_t>(image.particles);
   const char* p = bytes.data() + offset;
-  for (Column<Real>* c : f.state_columns()) {
+  for (Column<Real>* c : checkpointed_columns(f)) {
     std::memcpy(c->data(), p, f.n * sizeof(Real));
-    p += f.n * sizeof(Real);
-  }
-  for (std::size_t k = 0; k < f.solver_state_count; ++k) {
-    std::memcpy(f.solver_state[k].data(), p, f.n * sizeof(Real));
     p += f.n * sizeof(Real);
   }
   std::memcpy(f.id.data(), p, f.n * sizeof(std::int32_t));

@@ -20,6 +20,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -35,11 +37,6 @@
 
 namespace tait::sim {
 
-// Iterations each solve takes at least (SPlisHSPlasH's minimum for the density solve, 2): the
-// warm start alone can meet a mean tolerance while a few particles are being squeezed, and one
-// Jacobi correction is exact only for a particle whose neighbours do not move.
-inline constexpr int kMinDensityIterations = 0;
-inline constexpr int kMinDivergenceIterations = 0;
 // The constant-density solve also stops only when its largest predicted compression is within
 // this many times the mean tolerance (1% at the default 0.1%): the mean over a large calm body
 // hides a splash being crushed against a wall, and a particle left 10-20% compressed for a few
@@ -169,9 +166,43 @@ private:
     return e;
   }
 
+  // Where a solve stops: its mean error within `mean` and its largest within `largest`, or
+  // after `cap` iterations.
+  struct StopRule {
+    double mean, largest;
+    int cap;
+  };
+  // What a solve ended with.
+  struct Outcome {
+    std::uint64_t iterations = 0;
+    SolveError error;
+    bool capped = false;
+  };
+
+  // The Jacobi iterations of both solves on the kappa of solver_state[state]: `rule` (a rate
+  // pass's rule) sets each particle's kappa / rho increment and returns its error; a velocity
+  // correction follows until `stop` is met.
+  template <class Rule>
+  Outcome iterate(SolverCore<Real>& core, double dt, std::size_t state, const StopRule& stop,
+                  Rule&& rule) {
+    Outcome out;
+    for (;;) {
+      out.error = rate_error(core, rule);
+      const bool met = out.error.mean <= stop.mean && out.error.largest <= stop.largest;
+      if (met) break;
+      if (out.iterations >= std::uint64_t(stop.cap)) {
+        out.capped = true;
+        break;
+      }
+      kick_pressure(core, dt, state, true);
+      ++out.iterations;
+    }
+    return out;
+  }
+
   // Bender & Koschier 2017, Algorithm 3: rho*_i = rho_i + dt S_i, kappa_i = max(rho*_i - rho0, 0)
   // alpha_i / dt^2, until the mean of max(rho*_i / rho0 - 1, 0) is within the tolerance and the
-  // largest within kLargestDensityErrorFactor times it, after at least kMinDensityIterations.
+  // largest within kLargestDensityErrorFactor times it.
   void density_solve(SolverCore<Real>& core, double dt) {
     FluidParticles<Real>& f = core.fluid;
     const double dt2 = dt * dt, rho0 = core.rho0;
@@ -182,24 +213,18 @@ private:
       return compression / rho0;
     };
     warm_start(core, 0, dt, kDensityWarmStart);
-    for (;;) {
-      const SolveError e = rate_error(core, rule);
-      report_.density_error = e.mean;
-      report_.density_error_max = e.largest;
-      const bool met = e.mean <= tolerance && e.largest <= kLargestDensityErrorFactor * tolerance;
-      if (met && report_.density_iterations >= std::uint64_t(kMinDensityIterations)) break;
-      if (report_.density_iterations >= std::uint64_t(settings_.max_density_iterations)) {
-        report_.density_capped = !met;
-        break;
-      }
-      kick_pressure(core, dt, 0, true);
-      ++report_.density_iterations;
-    }
+    const Outcome o = iterate(
+        core, dt, 0,
+        {tolerance, kLargestDensityErrorFactor * tolerance, settings_.max_density_iterations},
+        rule);
+    report_.density_iterations = o.iterations;
+    report_.density_error = o.error.mean;
+    report_.density_error_max = o.error.largest;
+    report_.density_capped = o.capped;
   }
 
   // Bender & Koschier 2017, Algorithm 2: kappa^v_i = max(D rho_i / Dt, 0) alpha_i / dt, until the
-  // mean of max(D rho_i / Dt, 0) dt / rho0 is within the tolerance, after at least
-  // kMinDivergenceIterations.
+  // mean of max(D rho_i / Dt, 0) dt / rho0 is within the tolerance.
   void divergence_solve(SolverCore<Real>& core, double dt) {
     FluidParticles<Real>& f = core.fluid;
     const double rho0 = core.rho0;
@@ -209,17 +234,14 @@ private:
       return rate * dt / rho0;
     };
     warm_start(core, 1, dt, kDivergenceWarmStart);
-    for (;;) {
-      report_.divergence_error = rate_error(core, rule).mean;
-      const bool met = report_.divergence_error <= settings_.divergence_tolerance;
-      if (met && report_.divergence_iterations >= std::uint64_t(kMinDivergenceIterations)) break;
-      if (report_.divergence_iterations >= std::uint64_t(settings_.max_divergence_iterations)) {
-        report_.divergence_capped = !met;
-        break;
-      }
-      kick_pressure(core, dt, 1, true);
-      ++report_.divergence_iterations;
-    }
+    const Outcome o =
+        iterate(core, dt, 1,
+                {settings_.divergence_tolerance, std::numeric_limits<double>::infinity(),
+                 settings_.max_divergence_iterations},
+                rule);
+    report_.divergence_iterations = o.iterations;
+    report_.divergence_error = o.error.mean;
+    report_.divergence_capped = o.capped;
   }
 
   void factors(SolverCore<Real>& core) {

@@ -1,7 +1,7 @@
 // The integrate stage. WCSPH's kick-drift-kick leapfrog (e.g. Monaghan 2005 sec. 9 / Verlet),
 //   v += a dt/2; x += v dt   (kick_and_drift: with the container's clamps, block by block)
 //   ... neighbours, density, pressure solve, forces ...
-//   v += a dt/2              (final_kick)
+//   v += a dt/2              (kick with dt/2)
 // and DFSPH's semi-implicit Euler: v += a dt (kick), the solve, x += v dt (drift).
 #pragma once
 
@@ -76,20 +76,6 @@ template <typename Real> void drift(SolverCore<Real>& core, Real dt) {
                       if (local) clamps += local;
                     });
   core.counters.wall_clamps += clamps.load();
-}
-
-/// v += a dt/2 with the accelerations of the step's force pass.
-template <typename Real> void final_kick(SolverCore<Real>& core, Real dt) {
-  FluidParticles<Real>& f = core.fluid;
-  const Real half = Real(0.5) * dt;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, f.n, kGrain * 4),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                        f.vx[i] += half * f.ax[i];
-                        f.vy[i] += half * f.ay[i];
-                        f.vz[i] += half * f.az[i];
-                      }
-                    });
 }
 
 } // namespace tait::sim

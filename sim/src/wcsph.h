@@ -75,7 +75,7 @@ public:
     kick_and_drift(core, Real(dt));
     after_drift(core, dt);
     evaluate_forces(core);
-    final_kick(core, Real(dt));
+    kick(core, Real(0.5) * Real(dt)); // the final half kick
   }
 
   void solve(SolverCore<Real>& core) override {

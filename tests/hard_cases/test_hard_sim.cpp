@@ -191,11 +191,15 @@ TEST_P(HardCases, AParticleAloneInSpace) {
                 R"([{"sphere": {"center": [0.2, 0.3, 0.2], "radius": 0.005}}])", kWater, 0.5));
   EXPECT_EQ(f.particles, 1u);
   expect_stable(f);
-  // It falls freely onto the floor and stays in the box: at the last frame before it reaches the
-  // floor's boundary particles (t = 0.2 s, 0.19 m fallen) free fall gives g t = 1.96 m/s. WCSPH's
-  // softer contact lets it reach the next frame still moving (2.35 m/s measured); DFSPH stops it
-  // at the contact (1.962 measured).
-  EXPECT_GT(f.max_speed, 0.99 * 9.81 * 0.2);
+  // It falls freely onto the floor and stays in the box. WCSPH's soft contact lets it reach the
+  // frame after it touches the floor's boundary particles still moving (2.35 m/s measured).
+  // DFSPH stops it at the contact, so its fastest frame is the last one before (t = 0.2 s, 0.19 m
+  // fallen), where free fall gives g t = 1.962 m/s (1.962 measured).
+  if (std::string(GetParam()) == "wcsph") {
+    EXPECT_GT(f.max_speed, 2.0);
+  } else {
+    EXPECT_GT(f.max_speed, 0.99 * 9.81 * 0.2);
+  }
 }
 
 // Openings (container.open): fluid leaving the tank through an open face is counted, removed a

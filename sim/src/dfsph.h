@@ -32,6 +32,7 @@
 #include "density.h"
 #include "dfsph_passes.h"
 #include "integrate.h"
+#include "neighbour_lists.h"
 #include "pressure_solver.h"
 #include "step.h"
 
@@ -77,12 +78,28 @@ public:
   bool pressure_in_force_pass() const override { return false; }
   std::size_t state_columns() const override { return 3; }
   const SolveReport& last_solve() const override { return report_; }
+  std::size_t bytes() const override { return lists_.bytes(); }
 
   /// After the density pass: the factors and, once a step has been taken, the divergence-free
   /// solve on the velocities.
   void solve(SolverCore<Real>& core) override {
     factors(core);
     if (core.last_dt > 0) divergence_solve(core, core.last_dt);
+  }
+
+  /// The neighbour lists of the new positions (every pass until the next drift reads them: the
+  /// density, the factors, the divergence-free solve, and the next step's constant-density
+  /// solve), then the density over them.
+  void density(SolverCore<Real>& core) override {
+    const FluidParticles<Real>& f = core.fluid;
+    const BoundaryParticles<Real>& b = core.boundary;
+    const SortedPoints<Real> fluid{&f.grid, f.x.data(), f.y.data(), f.z.data(), f.n};
+    const SortedPoints<Real> walls{&b.grid, b.x.data(), b.y.data(), b.z.data(), b.n};
+    build_neighbour_lists(fluid, core.has(Effect::walls) ? &walls : nullptr, Real(core.H), lists_);
+    with_walls(core, [&](const auto& kernels, auto walls) {
+      listed_density_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(
+          core, lists_, kernels);
+    });
   }
 
   void refresh(SolverCore<Real>& core) override {
@@ -149,7 +166,7 @@ private:
     Column<Real>& total = f.solver_state[state];
     with_walls(core, [&](const auto& kernels, auto walls) {
       pressure_kick_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(
-          core, kernels, Real(dt), [&](std::size_t i) {
+          core, lists_, kernels, Real(dt), [&](std::size_t i) {
             if (accumulate) total[i] += f.solve_scratch[i] * f.rho[i];
           });
     });
@@ -160,7 +177,7 @@ private:
     SolveError e;
     with_walls(core, [&](const auto& kernels, auto walls) {
       e = density_rate_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(
-          core, kernels, rule);
+          core, lists_, kernels, rule);
     });
     if (core.fluid.n > 0) e.mean /= double(core.fluid.n);
     return e;
@@ -246,7 +263,8 @@ private:
 
   void factors(SolverCore<Real>& core) {
     with_walls(core, [&](const auto& kernels, auto walls) {
-      factor_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(core, kernels);
+      factor_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(core, lists_,
+                                                                                 kernels);
     });
   }
 
@@ -278,6 +296,7 @@ private:
   double viscosity_sound_speed_;
   int min_neighbours_ = 0;
   SolveReport report_;
+  NeighbourLists lists_;
 };
 
 } // namespace tait::sim

@@ -23,6 +23,7 @@
 
 #include "core.h"
 #include "lane_loop.h"
+#include "neighbour_lists.h"
 
 namespace tait::sim {
 
@@ -40,27 +41,46 @@ template <typename Real> struct DfsphView {
         bx(core.boundary.x.data()), by(core.boundary.y.data()), bz(core.boundary.z.data()),
         psi(core.boundary.psi.data()) {}
 
-  /// fluid(l, lane) over the fluid candidates of (xi, yi, zi), then, with walls, wall(l, lane)
-  /// over the boundary candidates, lane-blocked (lane_loop.h).
+  /// fluid(l, lane) over particle i's listed fluid neighbours, then, with walls, wall(l, lane)
+  /// over its boundary neighbours, lane-blocked (neighbour_lists.h).
   template <bool kWalls, class FluidLane, class WallLane>
-  [[gnu::always_inline]] void lanes(const SolverCore<Real>& core, Real xi, Real yi, Real zi,
-                                    FluidLane&& fluid, WallLane&& wall) const {
-    typename NeighbourGrid<Real>::CandidateRows rows;
-    core.fluid.grid.candidate_rows(xi, yi, zi, Real(core.H), rows);
-    for_each_lane_block<Real>(rows, [&](std::uint32_t j0, int live) {
-      for_each_lane(j0, live, xi, yi, zi, x, y, z, fluid);
-    });
-    if constexpr (kWalls) {
-      core.boundary.grid.candidate_rows(xi, yi, zi, Real(core.H), rows);
-      for_each_lane_block<Real>(rows, [&](std::uint32_t j0, int live) {
-        for_each_lane(j0, live, xi, yi, zi, bx, by, bz, wall);
-      });
-    }
+  [[gnu::always_inline]] void lanes(const NeighbourLists& lists, std::size_t i, Real xi, Real yi,
+                                    Real zi, FluidLane&& fluid, WallLane&& wall) const {
+    for_each_listed_lane(lists.fluid.of(i), xi, yi, zi, x, y, z, fluid);
+    if constexpr (kWalls) for_each_listed_lane(lists.walls.of(i), xi, yi, zi, bx, by, bz, wall);
   }
 };
 
+/// The density stage over the lists: rho_i = m (W(0) + sum_j W_ij) + sum_b psi_b W_ib (density.h
+/// sums the same terms over the grid's candidates); counts the listed pairs.
 template <typename Real, class K, bool kWalls>
-void factor_pass(SolverCore<Real>& core, const K& kernels) {
+void listed_density_pass(SolverCore<Real>& core, const NeighbourLists& lists, const K& kernels) {
+  FluidParticles<Real>& f = core.fluid;
+  const Real m = Real(core.mass), self = kernels.density(Real(0), Real(0));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, f.n, kGrain),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      const DfsphView<Real> d(core);
+                      const K kern = kernels;
+                      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                        LaneSums<Real> s, w;
+                        d.template lanes<kWalls>(
+                            lists, i, d.x[i], d.y[i], d.z[i],
+                            [&](int l, ListedLane<Real> p) {
+                              s.lane[l] += p.in ? kern.density(p.r2, p.r) : Real(0);
+                            },
+                            [&](int l, ListedLane<Real> p) {
+                              w.lane[l] += p.in ? d.psi[p.j] * kern.density(p.r2, p.r) : Real(0);
+                            });
+                        const Real rho = m * (self + s.sum()) + w.sum();
+                        f.rho[i] = rho;
+                        f.inv_rho[i] = Real(1) / rho;
+                      }
+                    });
+  core.counters.density_pairs += lists.fluid.entries() + lists.walls.entries();
+}
+
+template <typename Real, class K, bool kWalls>
+void factor_pass(SolverCore<Real>& core, const NeighbourLists& lists, const K& kernels) {
   FluidParticles<Real>& f = core.fluid;
   const Real m = Real(core.mass);
   tbb::parallel_for(
@@ -73,13 +93,13 @@ void factor_pass(SolverCore<Real>& core, const K& kernels) {
           LaneSums3<Real> s, w;
           LaneSums<Real> squares;
           d.template lanes<kWalls>(
-              core, xi, yi, zi,
-              [&](int l, Lane<Real> p) {
+              lists, i, xi, yi, zi,
+              [&](int l, ListedLane<Real> p) {
                 const Real g = p.in ? kern.gradient_factor(p.r2, p.r) : Real(0);
                 s.x.lane[l] += g * p.dx, s.y.lane[l] += g * p.dy, s.z.lane[l] += g * p.dz;
                 squares.lane[l] += g * g * p.r2;
               },
-              [&](int l, Lane<Real> p) {
+              [&](int l, ListedLane<Real> p) {
                 const Real g = p.in ? d.psi[p.j] * kern.gradient_factor(p.r2, p.r) : Real(0);
                 w.x.lane[l] += g * p.dx, w.y.lane[l] += g * p.dy, w.z.lane[l] += g * p.dz;
               });
@@ -104,9 +124,10 @@ struct SolveError {
 /// the sum and the largest of the rule's results (a deterministic reduction: the same for any
 /// thread count).
 template <typename Real, class K, bool kWalls, class Rule>
-SolveError density_rate_pass(SolverCore<Real>& core, const K& kernels, Rule&& rule) {
+SolveError density_rate_pass(SolverCore<Real>& core, const NeighbourLists& lists, const K& kernels,
+                             Rule&& rule) {
   FluidParticles<Real>& f = core.fluid;
-  const Real m = Real(core.mass), radius2 = Real(core.H) * Real(core.H);
+  const Real m = Real(core.mass);
   return tbb::parallel_deterministic_reduce(
       tbb::blocked_range<std::size_t>(0, f.n, kReduceGrain), SolveError{},
       [&](const tbb::blocked_range<std::size_t>& r, SolveError total) {
@@ -118,24 +139,24 @@ SolveError density_rate_pass(SolverCore<Real>& core, const K& kernels, Rule&& ru
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
           const Real xi = d.x[i], yi = d.y[i], zi = d.z[i];
           const Real vxi = VX[i], vyi = VY[i], vzi = VZ[i];
-          LaneSums<Real> rate, wall, count;
+          LaneSums<Real> rate, wall;
           d.template lanes<kWalls>(
-              core, xi, yi, zi,
-              [&](int l, Lane<Real> p) {
+              lists, i, xi, yi, zi,
+              [&](int l, ListedLane<Real> p) {
                 const Real g = kern.gradient_factor(p.r2, p.r);
                 const Real dv =
                     (vxi - VX[p.j]) * p.dx + (vyi - VY[p.j]) * p.dy + (vzi - VZ[p.j]) * p.dz;
                 rate.lane[l] += p.in ? g * dv : Real(0);
-                count.lane[l] += p.in && p.r2 < radius2 ? Real(1) : Real(0);
               },
-              [&](int l, Lane<Real> p) {
+              [&](int l, ListedLane<Real> p) {
                 const Real g = kern.gradient_factor(p.r2, p.r);
                 const Real dv = vxi * p.dx + vyi * p.dy + vzi * p.dz;
                 wall.lane[l] += p.in ? d.psi[p.j] * g * dv : Real(0);
-                count.lane[l] += p.in && p.r2 < radius2 ? Real(1) : Real(0);
               });
           const double S = double(m * rate.sum() + wall.sum());
-          const double e = rule(i, S, static_cast<int>(count.sum()));
+          // The particle itself, its fluid and its boundary neighbours.
+          const std::uint32_t walls = kWalls ? lists.walls.of(i).count : 0u;
+          const double e = rule(i, S, static_cast<int>(1 + lists.fluid.of(i).count + walls));
           total.mean += e;
           total.largest = std::max(total.largest, e);
         }
@@ -151,8 +172,8 @@ SolveError density_rate_pass(SolverCore<Real>& core, const K& kernels, Rule&& ru
 /// The velocity correction of pressures K = kappa / rho (FluidParticles::solve_scratch), applied
 /// over dt; `accumulate(i)` is called after particle i's update (the solvers sum their kappa).
 template <typename Real, class K, bool kWalls, class Accumulate>
-void pressure_kick_pass(SolverCore<Real>& core, const K& kernels, Real dt,
-                        Accumulate&& accumulate) {
+void pressure_kick_pass(SolverCore<Real>& core, const NeighbourLists& lists, const K& kernels,
+                        Real dt, Accumulate&& accumulate) {
   FluidParticles<Real>& f = core.fluid;
   const Real m = Real(core.mass);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, f.n, kGrain),
@@ -164,14 +185,14 @@ void pressure_kick_pass(SolverCore<Real>& core, const K& kernels, Real dt,
                         const Real xi = d.x[i], yi = d.y[i], zi = d.z[i], ki = KAPPA[i];
                         LaneSums3<Real> s, w;
                         d.template lanes<kWalls>(
-                            core, xi, yi, zi,
-                            [&](int l, Lane<Real> p) {
+                            lists, i, xi, yi, zi,
+                            [&](int l, ListedLane<Real> p) {
                               const Real g = kern.gradient_factor(p.r2, p.r);
                               const Real t = p.in ? (ki + KAPPA[p.j]) * g : Real(0);
                               s.x.lane[l] += t * p.dx, s.y.lane[l] += t * p.dy,
                                   s.z.lane[l] += t * p.dz;
                             },
-                            [&](int l, Lane<Real> p) {
+                            [&](int l, ListedLane<Real> p) {
                               const Real g = kern.gradient_factor(p.r2, p.r);
                               const Real t = p.in ? d.psi[p.j] * g : Real(0);
                               w.x.lane[l] += t * p.dx, w.y.lane[l] += t * p.dy,

@@ -40,6 +40,9 @@ public:
   /// Per-particle columns the solver keeps from step to step (FluidParticles::solver_state:
   /// sorted, emitted, removed and checkpointed with the particles).
   virtual std::size_t state_columns() const = 0;
+  /// The density stage of the current (sorted) state: rho and 1/rho (WCSPH: density_stage over
+  /// the cell grid; DFSPH: builds its neighbour lists of the new positions and sums over them).
+  virtual void density(SolverCore<Real>& core) = 0;
   /// The stage after the density pass: fills core.fluid.pterm (WCSPH: the Tait equation; DFSPH:
   /// the factors alpha and, once a step has been taken, the divergence-free solve).
   virtual void solve(SolverCore<Real>& core) = 0;
@@ -53,6 +56,8 @@ public:
   virtual void advance(SolverCore<Real>& core, double dt) = 0;
   /// What the last step's solves did.
   virtual const SolveReport& last_solve() const = 0;
+  /// Memory the solver holds beside the particles' columns (DFSPH: its neighbour lists), bytes.
+  virtual std::size_t bytes() const { return 0; }
 };
 
 /// The pressure solver the scene asks for (pressure_solvers.h).

@@ -113,7 +113,9 @@ public:
   double surface_tension_sigma() const override { return core_.sigma; }
   double surface_tension_coefficient() const override { return core_.surface_tension; }
   const Scene& scene() const override { return core_.scene; }
-  std::size_t memory_bytes() const override { return core_.fluid.bytes() + core_.boundary.bytes(); }
+  std::size_t memory_bytes() const override {
+    return core_.fluid.bytes() + core_.boundary.bytes() + core_.pressure->bytes();
+  }
   const std::vector<std::string>& setup_warnings() const override { return core_.setup_warnings; }
   void set_warning_handler(std::function<void(const std::string&)> handler) override {
     core_.warning = std::move(handler);
@@ -229,7 +231,7 @@ private:
     for (std::size_t i = 0; i < f.n; ++i)
       if (order[i] != i) throw InputError("checkpoint: particles not in cell order (damaged)");
     f.grid.attach(f.x.data(), f.y.data(), f.z.data(), Real(core_.H));
-    density_stage(core_);
+    core_.pressure->density(core_);
     core_.pressure->refresh(core_);
     core_.counters = saved;
   }

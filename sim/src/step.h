@@ -43,7 +43,7 @@ template <typename Real> double choose_dt(const SolverCore<Real>& core, StepLimi
 
 /// Density, pressure and forces of the current (sorted) state: the accelerations.
 template <typename Real> void evaluate_forces(SolverCore<Real>& core) {
-  density_stage(core);
+  core.pressure->density(core);
   core.pressure->solve(core);
   force_stage(core);
 }

@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core.h"
+#include "density.h"
 #include "integrate.h"
 #include "pressure_solver.h"
 #include "step.h"
@@ -69,6 +70,7 @@ public:
   std::size_t state_columns() const override { return 0; }
   const SolveReport& last_solve() const override { return report_; }
   void refresh(SolverCore<Real>& core) override { solve(core); }
+  void density(SolverCore<Real>& core) override { density_stage(core); }
 
   /// v += a dt/2; x += v dt; sort; density, pressure and forces; v += a dt/2.
   void advance(SolverCore<Real>& core, double dt) override {

@@ -23,3 +23,7 @@ tait_add_test(test_sim_surface_tension_slow
 tait_add_test(test_sim_dfsph SOURCES test_dfsph.cpp test_helpers.cpp LIBS tait_sim)
 tait_add_test(test_sim_dfsph_slow SOURCES test_dfsph_slow.cpp test_helpers.cpp LIBS tait_sim
   LABEL slow)
+# The DFSPH neighbour lists against brute force (an internal header of tait_sim).
+tait_add_test(test_sim_neighbour_lists SOURCES test_neighbour_lists.cpp LIBS tait_sim)
+target_include_directories(test_sim_neighbour_lists PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
+target_compile_options(test_sim_neighbour_lists PRIVATE -fopenmp-simd)

@@ -23,7 +23,8 @@ struct WorkCounters {
   /// Per effect: candidate pairs whose term of that effect was evaluated in the fused pair loop
   /// (pairwise effects), or particle updates (gravity). Zero for an effect that is not composed.
   std::array<std::uint64_t, kEffectCount> evaluations{};
-  std::uint64_t density_pairs = 0; ///< candidate pairs of the density pass
+  /// Pairs of the density pass: the grid's candidates (WCSPH), the listed neighbours (DFSPH).
+  std::uint64_t density_pairs = 0;
   std::uint64_t wall_clamps = 0;   ///< particles put back inside the container (last resort)
   std::uint64_t dt_floor_hits = 0; ///< steps whose dt was raised to time.dt_min
   /// Fluid particles removed after leaving through an open container face (container.open).

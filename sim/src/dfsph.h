@@ -78,7 +78,7 @@ public:
   bool pressure_in_force_pass() const override { return false; }
   std::size_t state_columns() const override { return 3; }
   const SolveReport& last_solve() const override { return report_; }
-  std::size_t bytes() const override { return lists_.bytes(); }
+  std::size_t bytes() const override { return lists_.bytes() + gradients_.bytes(); }
 
   /// After the density pass: the factors and, once a step has been taken, the divergence-free
   /// solve on the velocities.
@@ -98,7 +98,7 @@ public:
     build_neighbour_lists(fluid, core.has(Effect::walls) ? &walls : nullptr, Real(core.H), lists_);
     with_walls(core, [&](const auto& kernels, auto walls) {
       listed_density_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(
-          core, lists_, kernels);
+          core, lists_, kernels, gradients_);
     });
   }
 
@@ -126,6 +126,14 @@ public:
 
 private:
   // fn(kernels, walls) with the scene's kernel set and walls as std::bool_constant.
+  // fn(walls) with the scene's walls as std::bool_constant: the passes after the density read
+  // the stored gradient factors instead of the kernel set.
+  template <class Fn> static void with_walls_only(SolverCore<Real>& core, Fn&& fn) {
+    if (core.has(Effect::walls))
+      fn(std::true_type{});
+    else
+      fn(std::false_type{});
+  }
   template <class Fn> static void with_walls(SolverCore<Real>& core, Fn&& fn) {
     with_kernels(core, [&](const auto& kernels) {
       if (core.has(Effect::walls))
@@ -164,9 +172,9 @@ private:
   void kick_pressure(SolverCore<Real>& core, double dt, std::size_t state, bool accumulate) {
     FluidParticles<Real>& f = core.fluid;
     Column<Real>& total = f.solver_state[state];
-    with_walls(core, [&](const auto& kernels, auto walls) {
-      pressure_kick_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(
-          core, lists_, kernels, Real(dt), [&](std::size_t i) {
+    with_walls_only(core, [&](auto walls) {
+      pressure_kick_pass<Real, decltype(walls)::value>(
+          core, lists_, gradients_, Real(dt), [&](std::size_t i) {
             if (accumulate) total[i] += f.solve_scratch[i] * f.rho[i];
           });
     });
@@ -175,9 +183,8 @@ private:
   // The mean and the largest, over the fluid, of a rate pass's rule.
   template <class Rule> SolveError rate_error(SolverCore<Real>& core, Rule&& rule) {
     SolveError e;
-    with_walls(core, [&](const auto& kernels, auto walls) {
-      e = density_rate_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(
-          core, lists_, kernels, rule);
+    with_walls_only(core, [&](auto walls) {
+      e = density_rate_pass<Real, decltype(walls)::value>(core, lists_, gradients_, rule);
     });
     if (core.fluid.n > 0) e.mean /= double(core.fluid.n);
     return e;
@@ -262,9 +269,8 @@ private:
   }
 
   void factors(SolverCore<Real>& core) {
-    with_walls(core, [&](const auto& kernels, auto walls) {
-      factor_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(core, lists_,
-                                                                                 kernels);
+    with_walls_only(core, [&](auto walls) {
+      factor_pass<Real, decltype(walls)::value>(core, lists_, gradients_);
     });
   }
 
@@ -297,6 +303,7 @@ private:
   int min_neighbours_ = 0;
   SolveReport report_;
   NeighbourLists lists_;
+  PairGradients<Real> gradients_;
 };
 
 } // namespace tait::sim

@@ -1,6 +1,12 @@
-// The neighbour passes of DFSPH's solves (Bender & Koschier 2015, 2017), lane-blocked like every
-// pass (lane_loop.h), over fluid and, with walls, boundary neighbours (Akinci et al. 2012:
+// The neighbour passes of DFSPH's solves (Bender & Koschier 2015, 2017) over the neighbour lists
+// of the step (neighbour_lists.h), fluid and, with walls, boundary neighbours (Akinci et al. 2012:
 // boundary particle b of volume psi_b / rho0 at rest):
+//   listed_density_pass rho_i as density.h sums it, and each pair's gradient factor g(r_ij)
+//                       (psi_b g(r_ib) for walls), stored for the passes below (PairGradients):
+//                       they run 10-15 times a step on the same positions, and the stored
+//                       factor saves each pair its square root, division and kernel branches
+//                       (measured on corner_dam_break_preview's first 0.5 s: 3.0 s against 5.4 s;
+//                       the cost is 4 bytes per listed pair, ~125 B per particle)
 //   factor_pass         alpha_i = rho_i / (|sum_j m grad W_ij + sum_b psi_b grad W_ib|^2
 //                                          + sum_j |m grad W_ij|^2)          (2017 eq. 11)
 //   density_rate_pass   S_i = m sum_j (v_i - v_j).grad W_ij + sum_b psi_b v_i.grad W_ib, the
@@ -27,6 +33,13 @@
 
 namespace tait::sim {
 
+/// The gradient factors g(r_ij) of the listed pairs (fluid), psi_b g(r_ib) (walls): computed
+/// once per step with the density, read by every pass until the next drift.
+template <typename Real> struct PairGradients {
+  PairWeights<Real> fluid, walls;
+  std::size_t bytes() const { return fluid.bytes() + walls.bytes(); }
+};
+
 /// The columns a DFSPH pass reads, local to its task.
 template <typename Real> struct DfsphView {
   const Real* __restrict x;
@@ -42,34 +55,57 @@ template <typename Real> struct DfsphView {
         psi(core.boundary.psi.data()) {}
 
   /// fluid(l, lane) over particle i's listed fluid neighbours, then, with walls, wall(l, lane)
-  /// over its boundary neighbours, lane-blocked (neighbour_lists.h).
+  /// over its boundary neighbours, lane-blocked (neighbour_lists.h); with `gradients`, each
+  /// lane's weight is the pair's stored gradient factor.
   template <bool kWalls, class FluidLane, class WallLane>
-  [[gnu::always_inline]] void lanes(const NeighbourLists& lists, std::size_t i, Real xi, Real yi,
-                                    Real zi, FluidLane&& fluid, WallLane&& wall) const {
-    for_each_listed_lane(lists.fluid.of(i), xi, yi, zi, x, y, z, fluid);
-    if constexpr (kWalls) for_each_listed_lane(lists.walls.of(i), xi, yi, zi, bx, by, bz, wall);
+  [[gnu::always_inline]] void lanes(const NeighbourLists& lists,
+                                    const PairGradients<Real>* gradients, std::size_t i, Real xi,
+                                    Real yi, Real zi, FluidLane&& fluid, WallLane&& wall) const {
+    const NeighbourList::Range fr = lists.fluid.of(i);
+    if (gradients)
+      for_each_listed_lane(fr, gradients->fluid.of(fr), xi, yi, zi, x, y, z, fluid);
+    else
+      for_each_listed_lane(fr, nullptr, xi, yi, zi, x, y, z, fluid);
+    if constexpr (kWalls) {
+      const NeighbourList::Range wr = lists.walls.of(i);
+      if (gradients)
+        for_each_listed_lane(wr, gradients->walls.of(wr), xi, yi, zi, bx, by, bz, wall);
+      else
+        for_each_listed_lane(wr, nullptr, xi, yi, zi, bx, by, bz, wall);
+    }
   }
 };
 
 /// The density stage over the lists: rho_i = m (W(0) + sum_j W_ij) + sum_b psi_b W_ib (density.h
 /// sums the same terms over the grid's candidates); counts the listed pairs.
 template <typename Real, class K, bool kWalls>
-void listed_density_pass(SolverCore<Real>& core, const NeighbourLists& lists, const K& kernels) {
+void listed_density_pass(SolverCore<Real>& core, const NeighbourLists& lists, const K& kernels,
+                         PairGradients<Real>& gradients) {
   FluidParticles<Real>& f = core.fluid;
   const Real m = Real(core.mass), self = kernels.density(Real(0), Real(0));
+  gradients.fluid.shape_like(lists.fluid);
+  if (kWalls) gradients.walls.shape_like(lists.walls);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, f.n, kGrain),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       const DfsphView<Real> d(core);
                       const K kern = kernels;
                       for (std::size_t i = r.begin(); i != r.end(); ++i) {
                         LaneSums<Real> s, w;
+                        Real* __restrict gf = gradients.fluid.of(lists.fluid.of(i));
+                        Real* __restrict gw =
+                            kWalls ? gradients.walls.of(lists.walls.of(i)) : nullptr;
                         d.template lanes<kWalls>(
-                            lists, i, d.x[i], d.y[i], d.z[i],
+                            lists, nullptr, i, d.x[i], d.y[i], d.z[i],
                             [&](int l, ListedLane<Real> p) {
-                              s.lane[l] += p.in ? kern.density(p.r2, p.r) : Real(0);
+                              s.lane[l] += kern.density(p.r2, p.r);
+                              // Only the list's own lanes: the others are the next particle's
+                              // entries.
+                              gf[p.k] = kern.gradient_factor(p.r2, p.r);
                             },
                             [&](int l, ListedLane<Real> p) {
-                              w.lane[l] += p.in ? d.psi[p.j] * kern.density(p.r2, p.r) : Real(0);
+                              const Real psi = d.psi[p.j];
+                              w.lane[l] += psi * kern.density(p.r2, p.r);
+                              gw[p.k] = psi * kern.gradient_factor(p.r2, p.r);
                             });
                         const Real rho = m * (self + s.sum()) + w.sum();
                         f.rho[i] = rho;
@@ -79,28 +115,28 @@ void listed_density_pass(SolverCore<Real>& core, const NeighbourLists& lists, co
   core.counters.density_pairs += lists.fluid.entries() + lists.walls.entries();
 }
 
-template <typename Real, class K, bool kWalls>
-void factor_pass(SolverCore<Real>& core, const NeighbourLists& lists, const K& kernels) {
+template <typename Real, bool kWalls>
+void factor_pass(SolverCore<Real>& core, const NeighbourLists& lists,
+                 const PairGradients<Real>& gradients) {
   FluidParticles<Real>& f = core.fluid;
   const Real m = Real(core.mass);
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, f.n, kGrain),
       [&](const tbb::blocked_range<std::size_t>& r) {
         const DfsphView<Real> d(core);
-        const K kern = kernels;
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
           const Real xi = d.x[i], yi = d.y[i], zi = d.z[i];
           LaneSums3<Real> s, w;
           LaneSums<Real> squares;
           d.template lanes<kWalls>(
-              lists, i, xi, yi, zi,
+              lists, &gradients, i, xi, yi, zi,
               [&](int l, ListedLane<Real> p) {
-                const Real g = p.in ? kern.gradient_factor(p.r2, p.r) : Real(0);
+                const Real g = p.weight;
                 s.x.lane[l] += g * p.dx, s.y.lane[l] += g * p.dy, s.z.lane[l] += g * p.dz;
                 squares.lane[l] += g * g * p.r2;
               },
               [&](int l, ListedLane<Real> p) {
-                const Real g = p.in ? d.psi[p.j] * kern.gradient_factor(p.r2, p.r) : Real(0);
+                const Real g = p.weight;
                 w.x.lane[l] += g * p.dx, w.y.lane[l] += g * p.dy, w.z.lane[l] += g * p.dz;
               });
           const Real gx = m * s.x.sum() + w.x.sum();
@@ -123,9 +159,9 @@ struct SolveError {
 /// (kg/m^3/s) and the number of fluid and boundary neighbours within the support radius; returns
 /// the sum and the largest of the rule's results (a deterministic reduction: the same for any
 /// thread count).
-template <typename Real, class K, bool kWalls, class Rule>
-SolveError density_rate_pass(SolverCore<Real>& core, const NeighbourLists& lists, const K& kernels,
-                             Rule&& rule) {
+template <typename Real, bool kWalls, class Rule>
+SolveError density_rate_pass(SolverCore<Real>& core, const NeighbourLists& lists,
+                             const PairGradients<Real>& gradients, Rule&& rule) {
   FluidParticles<Real>& f = core.fluid;
   const Real m = Real(core.mass);
   return tbb::parallel_deterministic_reduce(
@@ -135,23 +171,21 @@ SolveError density_rate_pass(SolverCore<Real>& core, const NeighbourLists& lists
         const Real* __restrict VX = f.vx.data();
         const Real* __restrict VY = f.vy.data();
         const Real* __restrict VZ = f.vz.data();
-        const K kern = kernels;
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
           const Real xi = d.x[i], yi = d.y[i], zi = d.z[i];
           const Real vxi = VX[i], vyi = VY[i], vzi = VZ[i];
           LaneSums<Real> rate, wall;
           d.template lanes<kWalls>(
-              lists, i, xi, yi, zi,
+              lists, &gradients, i, xi, yi, zi,
               [&](int l, ListedLane<Real> p) {
-                const Real g = kern.gradient_factor(p.r2, p.r);
+                const Real g = p.weight;
                 const Real dv =
                     (vxi - VX[p.j]) * p.dx + (vyi - VY[p.j]) * p.dy + (vzi - VZ[p.j]) * p.dz;
-                rate.lane[l] += p.in ? g * dv : Real(0);
+                rate.lane[l] += g * dv;
               },
               [&](int l, ListedLane<Real> p) {
-                const Real g = kern.gradient_factor(p.r2, p.r);
                 const Real dv = vxi * p.dx + vyi * p.dy + vzi * p.dz;
-                wall.lane[l] += p.in ? d.psi[p.j] * g * dv : Real(0);
+                wall.lane[l] += p.weight * dv;
               });
           const double S = double(m * rate.sum() + wall.sum());
           // The particle itself, its fluid and its boundary neighbours.
@@ -171,30 +205,27 @@ SolveError density_rate_pass(SolverCore<Real>& core, const NeighbourLists& lists
 
 /// The velocity correction of pressures K = kappa / rho (FluidParticles::solve_scratch), applied
 /// over dt; `accumulate(i)` is called after particle i's update (the solvers sum their kappa).
-template <typename Real, class K, bool kWalls, class Accumulate>
-void pressure_kick_pass(SolverCore<Real>& core, const NeighbourLists& lists, const K& kernels,
-                        Real dt, Accumulate&& accumulate) {
+template <typename Real, bool kWalls, class Accumulate>
+void pressure_kick_pass(SolverCore<Real>& core, const NeighbourLists& lists,
+                        const PairGradients<Real>& gradients, Real dt, Accumulate&& accumulate) {
   FluidParticles<Real>& f = core.fluid;
   const Real m = Real(core.mass);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, f.n, kGrain),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       const DfsphView<Real> d(core);
                       const Real* __restrict KAPPA = f.solve_scratch.data();
-                      const K kern = kernels;
                       for (std::size_t i = r.begin(); i != r.end(); ++i) {
                         const Real xi = d.x[i], yi = d.y[i], zi = d.z[i], ki = KAPPA[i];
                         LaneSums3<Real> s, w;
                         d.template lanes<kWalls>(
-                            lists, i, xi, yi, zi,
+                            lists, &gradients, i, xi, yi, zi,
                             [&](int l, ListedLane<Real> p) {
-                              const Real g = kern.gradient_factor(p.r2, p.r);
-                              const Real t = p.in ? (ki + KAPPA[p.j]) * g : Real(0);
+                              const Real t = (ki + KAPPA[p.j]) * p.weight;
                               s.x.lane[l] += t * p.dx, s.y.lane[l] += t * p.dy,
                                   s.z.lane[l] += t * p.dz;
                             },
                             [&](int l, ListedLane<Real> p) {
-                              const Real g = kern.gradient_factor(p.r2, p.r);
-                              const Real t = p.in ? d.psi[p.j] * g : Real(0);
+                              const Real t = p.weight;
                               w.x.lane[l] += t * p.dx, w.y.lane[l] += t * p.dy,
                                   w.z.lane[l] += t * p.dz;
                             });

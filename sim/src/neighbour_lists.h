@@ -1,7 +1,7 @@
 // Neighbour lists built once per step for the passes that run many times on one set of
 // positions: DFSPH's Jacobi iterations (dfsph_passes.h) read the same neighbourhoods 10-15 times
 // a step. A pass over the cell grid walks ~165 candidates per particle to find ~32 neighbours
-// (grid.h); a pass over the lists reads only the neighbours, gathered by index.
+// (grid.h); a pass over the lists reads only the neighbours, by index.
 //
 // Layout: the particles are cut into fixed chunks of kListChunk; a chunk's lists lie one after
 // another in the chunk's own array, so the chunks are built in parallel in one pass, with no
@@ -10,16 +10,14 @@
 // neighbour's index less the chunk's smallest neighbour index, in 16 bits when the chunk's
 // neighbours span fewer than 65,536 indices (particles in cell order: a chunk's neighbours lie
 // within a few cell layers, ~20k indices at most in the 130k-particle corner dam break), else
-// in 32 bits. 2 bytes per neighbour instead of 4: the lists then cost ~70 B per particle, and
-// the iterations read half the bytes. The particle itself is not listed. Every array ends with
-// kLanes zero entries, so a lane block may read past the last list without leaving the array
-// (the lanes beyond a list are masked). Indices are 32-bit signed in the passes: up to 2^31
-// particles.
+// in 32 bits: 2 bytes per neighbour instead of 4, and the passes read half the bytes. The
+// particle itself is not listed. Indices are 32-bit signed in the passes: up to 2^31 particles.
 #pragma once
 
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -40,7 +38,7 @@ inline constexpr std::size_t kListChunk = 256;
 struct ListChunk {
   std::uint32_t base = 0;
   bool wide = false;
-  std::size_t count = 0; ///< entries, the padding not counted
+  std::size_t count = 0; ///< entries
   std::vector<std::uint16_t> narrow_entries;
   std::vector<std::uint32_t> wide_entries;
   std::size_t bytes() const {
@@ -60,13 +58,14 @@ struct NeighbourList {
     std::uint32_t count;
     std::uint32_t base;
     bool wide;
+    std::uint32_t chunk, begin; ///< where the list lies: its chunk, its first entry there
   };
   Range of(std::size_t i) const {
     const ListChunk& c = chunks[i / kListChunk];
     const std::uint32_t begin = i % kListChunk == 0 ? 0u : ends[i - 1];
     const void* first = c.wide ? static_cast<const void*>(c.wide_entries.data() + begin)
                                : static_cast<const void*>(c.narrow_entries.data() + begin);
-    return {first, ends[i] - begin, c.base, c.wide};
+    return {first, ends[i] - begin, c.base, c.wide, std::uint32_t(i / kListChunk), begin};
   }
   /// Particle i's neighbours as indices (for tests and diagnostics).
   std::vector<std::uint32_t> indices(std::size_t i) const {
@@ -141,14 +140,14 @@ std::size_t append_neighbours(const typename NeighbourGrid<Real>::CandidateRows&
   return used;
 }
 
-// Sized for `n` entries and the padding, with an eighth to spare so that a chunk growing by a
+// Sized for `n` entries, with an eighth to spare so that a chunk growing by a
 // few neighbours from step to step does not reallocate every step.
 template <typename T> void fit(std::vector<T>& v, std::size_t n) {
   if (v.capacity() < n) v.reserve(n + n / 8);
   v.resize(n);
 }
 
-// Stores a chunk's `count` indices (the padding still to add) as offsets from their
+// Stores a chunk's `count` indices as offsets from their
 // smallest, in 16 bits when they fit; the array not used is freed.
 template <typename Real>
 void encode(const std::uint32_t* indices, std::size_t count, ListChunk& chunk) {
@@ -160,20 +159,17 @@ void encode(const std::uint32_t* indices, std::size_t count, ListChunk& chunk) {
   chunk.base = lo;
   chunk.wide = hi - lo > 0xffffu;
   chunk.count = count;
-  const std::size_t n = count + kLanes<Real>;
+  const std::size_t n = count;
   if (chunk.wide) {
     std::vector<std::uint16_t>().swap(chunk.narrow_entries);
     fit(chunk.wide_entries, n);
     for (std::size_t k = 0; k < count; ++k)
       chunk.wide_entries[k] = indices[k] - lo;
-    std::fill(chunk.wide_entries.begin() + std::ptrdiff_t(count), chunk.wide_entries.end(), 0u);
   } else {
     std::vector<std::uint32_t>().swap(chunk.wide_entries);
     fit(chunk.narrow_entries, n);
     for (std::size_t k = 0; k < count; ++k)
       chunk.narrow_entries[k] = std::uint16_t(indices[k] - lo);
-    std::fill(chunk.narrow_entries.begin() + std::ptrdiff_t(count), chunk.narrow_entries.end(),
-              std::uint16_t(0));
   }
 }
 
@@ -216,56 +212,88 @@ void build_neighbour_lists(const SortedPoints<Real>& fluid, const SortedPoints<R
       });
 }
 
-/// One listed neighbour as a lane sees it: like Lane (lane_loop.h), with a 32-bit index, so
-/// that the loads of neighbour columns by it vectorise as gathers (with a 64-bit index GCC 12
-/// loads every lane on its own).
+/// One listed neighbour as a pass sees it: the offset x_i - x_j, its square and length, the
+/// neighbour's index, the pair's stored weight and its entry in the particle's list.
 template <typename Real> struct ListedLane {
   Real dx, dy, dz, r2, r;
   std::int32_t j;
-  bool in;
+  Real weight;     ///< the pair's stored weight (PairWeights), 0 without
+  std::uint32_t k; ///< the pair's entry in the particle's list
 };
+
+/// A value per listed pair, in the lists' layout (per chunk, one after another): what a pass that
+/// runs many times on one set of positions computes once.
+template <typename T> struct PairWeights {
+  std::vector<std::vector<T>> chunks;
+  /// Sized like `list`'s chunks (contents left to the caller).
+  void shape_like(const NeighbourList& list) {
+    chunks.resize(list.chunks.size());
+    for (std::size_t c = 0; c < chunks.size(); ++c) {
+      const std::size_t n = list.chunks[c].count;
+      if (chunks[c].capacity() < n) chunks[c].reserve(n + n / 8);
+      chunks[c].resize(n);
+    }
+  }
+  T* of(const NeighbourList::Range& r) { return chunks[r.chunk].data() + r.begin; }
+  const T* of(const NeighbourList::Range& r) const { return chunks[r.chunk].data() + r.begin; }
+  std::size_t bytes() const {
+    std::size_t total = 0;
+    for (const auto& c : chunks)
+      total += c.capacity() * sizeof(T);
+    return total;
+  }
+};
+
+/// Independent sums a listed loop keeps per particle. The loop is scalar: its loads are scattered
+/// by index, and on the development machine (AMD EPYC, AVX-512) a vector gather of 8 costs more
+/// than 8 scalar loads (measured on a kick-like loop of 130k particles x 32 neighbours, one
+/// thread: 2.95 ns per pair with omp simd gathers, 1.23 ns scalar with 4 chains, 1.88 ns with
+/// one chain, whose additions wait on each other).
+inline constexpr int kListChains = 4;
 
 namespace detail {
 
-template <typename Index, typename Real, class Fn>
+template <typename Index, typename Real, typename Weights, class Fn>
 [[gnu::always_inline]] inline void
-listed_lanes(const Index* __restrict offsets, std::uint32_t count, std::int32_t base, Real xi,
-             Real yi, Real zi, const Real* __restrict X, const Real* __restrict Y,
-             const Real* __restrict Z, Fn&& fn) {
-  for (std::uint32_t k0 = 0; k0 < count; k0 += kLanes<Real>) {
-    const int live = static_cast<int>(count - k0);
-    // The block's indices widened first, in a loop of their own: widened inside the pair loop,
-    // 16-bit offsets keep GCC 12 from using gathers (measured: the kick pass took 28% of a
-    // DFSPH run with every lane loaded separately).
-    alignas(32) std::int32_t j[kLanes<Real>];
-#pragma omp simd
-    for (int l = 0; l < kLanes<Real>; ++l)
-      j[l] = base + std::int32_t(offsets[k0 + std::uint32_t(l)]);
-#pragma omp simd
-    for (int l = 0; l < kLanes<Real>; ++l) {
-      const Real dx = xi - X[j[l]], dy = yi - Y[j[l]], dz = zi - Z[j[l]];
-      const Real r2 = dx * dx + dy * dy + dz * dz;
-      fn(l, ListedLane<Real>{dx, dy, dz, r2, std::sqrt(r2), j[l], l < live});
-    }
+listed_lanes(const Index* __restrict offsets, std::uint32_t count, std::int32_t base,
+             Weights weights, Real xi, Real yi, Real zi, const Real* __restrict X,
+             const Real* __restrict Y, const Real* __restrict Z, Fn&& fn) {
+  auto lane = [&](int l, std::uint32_t k) {
+    const std::int32_t j = base + std::int32_t(offsets[k]);
+    const Real dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
+    const Real r2 = dx * dx + dy * dy + dz * dz;
+    Real w = Real(0);
+    if constexpr (!std::is_same_v<Weights, std::nullptr_t>) w = Real(weights[k]);
+    fn(l, ListedLane<Real>{dx, dy, dz, r2, std::sqrt(r2), j, w, k});
+  };
+  std::uint32_t k = 0;
+  for (; k + kListChains <= count; k += kListChains) {
+#pragma GCC unroll 4
+    for (int l = 0; l < kListChains; ++l)
+      lane(l, k + std::uint32_t(l));
   }
+  for (int l = 0; k < count; ++k, ++l)
+    lane(l, k);
 }
 
 } // namespace detail
 
-/// The vectorised loop over one particle's listed neighbours, a block of kLanes at a time:
-/// fn(l, lane) as for_each_lane calls it (lane_loop.h), `in` false past the list's end.
-template <typename Real, class Fn>
-[[gnu::always_inline]] inline void for_each_listed_lane(NeighbourList::Range range, Real xi,
-                                                        Real yi, Real zi, const Real* __restrict X,
-                                                        const Real* __restrict Y,
-                                                        const Real* __restrict Z, Fn&& fn) {
+/// The loop over one particle's listed neighbours: fn(l, lane) for each, in order, with lane l
+/// = the entry's position modulo kListChains (so fn's per-lane sums are kListChains independent
+/// chains) and each pair's weight from `weights` (the list's PairWeights
+/// entries; nullptr: none).
+template <typename Real, typename Weights, class Fn>
+[[gnu::always_inline]] inline void
+for_each_listed_lane(NeighbourList::Range range, Weights weights, Real xi, Real yi, Real zi,
+                     const Real* __restrict X, const Real* __restrict Y, const Real* __restrict Z,
+                     Fn&& fn) {
   const std::int32_t base = std::int32_t(range.base);
   if (range.wide)
-    detail::listed_lanes(static_cast<const std::uint32_t*>(range.first), range.count, base, xi, yi,
-                         zi, X, Y, Z, fn);
+    detail::listed_lanes(static_cast<const std::uint32_t*>(range.first), range.count, base, weights,
+                         xi, yi, zi, X, Y, Z, fn);
   else
-    detail::listed_lanes(static_cast<const std::uint16_t*>(range.first), range.count, base, xi, yi,
-                         zi, X, Y, Z, fn);
+    detail::listed_lanes(static_cast<const std::uint16_t*>(range.first), range.count, base, weights,
+                         xi, yi, zi, X, Y, Z, fn);
 }
 
 } // namespace tait::sim

@@ -18,6 +18,13 @@ namespace tait::sim::scene_parse {
 // lattice sample (2 x 24 bytes) and one cache frame being written (48 bytes), rounded up.
 constexpr double kFluidBytesFloat = 210;
 constexpr double kFluidBytesDouble = 270;
+// DFSPH's neighbour lists and stored gradient factors on top (neighbour_lists.h, dfsph_passes.h:
+// 2 bytes of index and one Real of gradient per listed pair, ~32 pairs per particle, plus the
+// factor, the solve's scratch and its three state columns): 219 bytes in float measured at 130k
+// particles (324 against WCSPH's 106 B per particle in run.json's memory_bytes), rounded up; in
+// double the gradients double.
+constexpr double kDfsphExtraBytesFloat = 230;
+constexpr double kDfsphExtraBytesDouble = 370;
 // Boundary (wall) particles: position and volume columns, their grid, and the initial sample.
 constexpr double kBoundaryBytes = 64;
 // Frame numbers are int; more than 10^7 frames (3.8 days at 30 fps) is surely a typo.
@@ -134,8 +141,10 @@ void check_memory(const Scene& s, double fluid_volume, const std::string& file) 
       n[a] = (s.container_max[a] - s.container_min[a]) / dx + 1;
     boundary = 2 * (n[0] * n[1] + n[1] * n[2] + n[0] * n[2]);
   }
-  const double per_fluid =
-      s.solver.precision == Precision::double_precision ? kFluidBytesDouble : kFluidBytesFloat;
+  const bool in_double = s.solver.precision == Precision::double_precision;
+  double per_fluid = in_double ? kFluidBytesDouble : kFluidBytesFloat;
+  if (s.solver.pressure_solver == PressureSolverKind::dfsph)
+    per_fluid += in_double ? kDfsphExtraBytesDouble : kDfsphExtraBytesFloat;
   const double needed = fluid * per_fluid + boundary * kBoundaryBytes;
   const std::string count =
       "the fluid blocks would hold about " + format_number(fluid) + " particles" +

@@ -1,10 +1,11 @@
 // Solver sweeps of the study (docs/accuracy.md): the dam break of Martin & Moyce (1952) at several
 // particle spacings, compressibility (target density error eta), CFL number, kernels and pressure
-// forms, and the hydrostatic pressure profile. Every case is a real scene: the JSON text of a
-// shipped scene (data/scenes) with a few keys changed, parsed by tait::sim::parse_scene and run
-// through the public Solver API. Timings are the wall clock of Solver::advance_to only (not the
-// set-up, not the measurements taken between samples).
-#include "study/study.h"
+// forms, and the hydrostatic pressure profile; the dam-break machinery is shared through
+// study_dam_break.h. Every case is a real scene: the JSON text of a shipped scene (data/scenes)
+// with a few keys changed, parsed by tait::sim::parse_scene and run through the public Solver
+// API. Timings are the wall clock of Solver::advance_to only (not the set-up, not the
+// measurements taken between samples).
+#include "study/study_dam_break.h"
 
 #include <algorithm>
 #include <chrono>
@@ -14,7 +15,9 @@
 #include <fstream>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <unordered_map>
 
 #include <nlohmann/json.hpp>
@@ -24,15 +27,13 @@
 #include "tait/sim/solver.h"
 #include "tait/timing.h"
 
-namespace tait::study {
+namespace tait::study::internal {
 
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 using sim::Vec3;
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // ---- Tunables ------------------------------------------------------------------------------
 
@@ -112,6 +113,8 @@ SolverPlan make_plan(bool quick) {
   return p;
 }
 
+} // namespace
+
 // ---- Helpers --------------------------------------------------------------------------------
 
 std::string read_text(const std::string& path) {
@@ -143,10 +146,7 @@ std::string text_cell(std::string s) {
   return s;
 }
 
-// One Martin & Moyce point, dimensionless.
-struct ReferencePoint {
-  double T = 0, Z = 0;
-};
+namespace {
 
 std::vector<ReferencePoint> read_reference(const std::string& path) {
   std::istringstream in(read_text(path));
@@ -234,94 +234,121 @@ double bulk_front_x(const std::vector<Vec3>& x, double link) {
   return front;
 }
 
+} // namespace
+
+std::vector<ReferencePoint> martin_moyce_reference(const std::string& source_dir) {
+  return read_reference(
+      (fs::path(source_dir) / "data" / "reference" / "martin_moyce_1952_n2.csv").string());
+}
+
+// ---- Pressure solver of a variant -----------------------------------------------------------
+
+void apply_pressure_solver(json& doc, const PressureSolverChoice& choice) {
+  // The keys of WCSPH's equation of state (docs/scene-format.md, "material"): DFSPH refuses all
+  // of them, and WCSPH takes at most one of the first three.
+  static const char* const kStiffnessKeys[] = {"stiffness", "speed_of_sound", "density_error"};
+  static const char* const kOtherEosKeys[] = {"exponent", "negative_pressure"};
+  json& material = doc["material"];
+  if (choice.solver == "dfsph") {
+    if (!std::isnan(choice.eta))
+      throw std::logic_error("study: a DFSPH case has no density_error eta");
+    for (const char* key : kStiffnessKeys)
+      material.erase(key);
+    for (const char* key : kOtherEosKeys)
+      material.erase(key);
+    doc["solver"]["pressure_solver"] = "dfsph";
+    if (!std::isnan(choice.density_tolerance))
+      doc["solver"]["density_tolerance"] = choice.density_tolerance;
+    if (!std::isnan(choice.divergence_tolerance))
+      doc["solver"]["divergence_tolerance"] = choice.divergence_tolerance;
+    return;
+  }
+  if (!choice.solver.empty()) doc["solver"]["pressure_solver"] = choice.solver;
+  if (!std::isnan(choice.eta)) {
+    for (const char* key : kStiffnessKeys)
+      material.erase(key);
+    material["density_error"] = choice.eta;
+  }
+}
+
 // ---- The dam break --------------------------------------------------------------------------
 
-// The dam-break scene: data/scenes/dam_break_2d_column.json with the tank lengthened (see
-// kTankLengthInColumns) and the given keys replaced.
-struct DamBreakCase {
-  double spacing = 0;
-  double density_error = kNaN; // NaN: the scene's
-  double cfl = kNaN;           // NaN: the scene's
-  std::string kernel;          // "": the scene's
-  std::string pressure_force;  // "": the scene's
-};
+DamBreakScenes::DamBreakScenes(const std::string& source_dir)
+    : path_((fs::path(source_dir) / "data" / "scenes" / "dam_break_2d_column.json").string()),
+      text_(read_text(path_)), shipped_(sim::parse_scene(text_, path_)) {
+  const json doc = json::parse(text_);
+  const auto& box = doc.at("fluid").at(0).at("box");
+  geometry_.x0 = doc.at("container").at("min").at(0).get<double>();
+  geometry_.a = box.at("max").at(0).get<double>() - box.at("min").at(0).get<double>();
+  geometry_.far_wall = geometry_.x0 + kTankLengthInColumns * geometry_.a;
+  geometry_.omega = std::sqrt(2.0 * -shipped_.gravity[1] / geometry_.a);
+  // The scene's eta; a scene giving stiffness or speed_of_sound has none (NaN).
+  const json& material = doc.at("material");
+  if (material.contains("density_error"))
+    shipped_eta_ = material.at("density_error").get<double>();
+  else if (!material.contains("stiffness") && !material.contains("speed_of_sound"))
+    shipped_eta_ = kSceneDefaultDensityError;
+}
 
-struct DamBreakGeometry {
-  double a = 0;        ///< column width, m
-  double omega = 0;    ///< sqrt(2 g / a), 1/s
-  double x0 = 0;       ///< x of the wall behind the column, m
-  double far_wall = 0; ///< x of the far wall, m
-};
+sim::Scene DamBreakScenes::make(const DamBreakCase& c, double duration) const {
+  json doc = json::parse(text_);
+  doc["container"]["max"][0] = geometry_.far_wall;
+  doc["particle_spacing"] = c.spacing;
+  doc["time"]["duration"] = duration;
+  apply_pressure_solver(doc, c.pressure);
+  if (!std::isnan(c.cfl)) doc["time"]["cfl"] = c.cfl;
+  if (!c.kernel.empty()) doc["solver"]["kernel"] = c.kernel;
+  if (!c.pressure_force.empty()) doc["solver"]["pressure_force"] = c.pressure_force;
+  return sim::parse_scene(doc.dump(), path_ + " (study variant)");
+}
 
-class DamBreakScenes {
-public:
-  explicit DamBreakScenes(const std::string& source_dir)
-      : path_((fs::path(source_dir) / "data" / "scenes" / "dam_break_2d_column.json").string()),
-        text_(read_text(path_)), shipped_(sim::parse_scene(text_, path_)) {
-    const json doc = json::parse(text_);
-    const auto& box = doc.at("fluid").at(0).at("box");
-    geometry_.x0 = doc.at("container").at("min").at(0).get<double>();
-    geometry_.a = box.at("max").at(0).get<double>() - box.at("min").at(0).get<double>();
-    geometry_.far_wall = geometry_.x0 + kTankLengthInColumns * geometry_.a;
-    geometry_.omega = std::sqrt(2.0 * -shipped_.gravity[1] / geometry_.a);
-    // The scene's eta; a scene giving stiffness or speed_of_sound has none (NaN).
-    const json& material = doc.at("material");
-    if (material.contains("density_error"))
-      shipped_eta_ = material.at("density_error").get<double>();
-    else if (!material.contains("stiffness") && !material.contains("speed_of_sound"))
-      shipped_eta_ = kSceneDefaultDensityError;
+double step_budget(const sim::Scene& scene, double speed_of_sound, double t_end) {
+  const double h = scene.support_radius() / 2.0; // smoothing length of the CFL limit
+  // max_speed is the scene's or, when it gives none, the expected speed 2 sqrt(g H) the parser
+  // estimates; with DFSPH (no sound speed) the CFL limit follows it alone.
+  const double v_max = scene.material.max_speed > 0 ? scene.material.max_speed : 0.0;
+  const double dt_cfl = scene.time.cfl * h / (speed_of_sound + v_max);
+  return kStepBudgetFactor * (t_end / dt_cfl) + 1000.0;
+}
+
+void add_report(DamBreakOutcome& out, const sim::AdvanceReport& report) {
+  out.cfl_limited += report.limits[static_cast<std::size_t>(sim::StepLimit::cfl)];
+  out.force_limited += report.limits[static_cast<std::size_t>(sim::StepLimit::force)];
+  out.density_iterations += report.density_iterations;
+  out.divergence_iterations += report.divergence_iterations;
+  out.iteration_cap_hits += report.iteration_cap_hits;
+}
+
+void judge_sample(DamBreakOutcome& out, const sim::StateStats& initial, const sim::StateStats& st,
+                  std::uint64_t steps, double budget, double t) {
+  const double released = initial.potential_energy - st.potential_energy;
+  const double excess =
+      (st.kinetic_energy - initial.kinetic_energy - released) / initial.potential_energy;
+  if (excess > out.energy_excess) out.energy_excess = excess, out.energy_excess_time = t;
+  if (st.density_error_max > kUnstableDensityError) {
+    out.stable = false;
+    out.reason =
+        "density error " + fixed(100 * st.density_error_max, 1) + "% at t = " + fixed(t, 3) + " s";
+  } else if (st.escaped > 0) {
+    out.stable = false;
+    out.reason = std::to_string(st.escaped) + " particles escaped by t = " + fixed(t, 3) + " s";
+  } else if (static_cast<double>(steps) > budget) {
+    out.stable = false;
+    out.reason =
+        "step budget (" + fixed(budget, 0) + " steps) exceeded at t = " + fixed(t, 3) + " s";
   }
+}
 
-  sim::Scene make(const DamBreakCase& c, double duration) const {
-    json doc = json::parse(text_);
-    doc["container"]["max"][0] = geometry_.far_wall;
-    doc["particle_spacing"] = c.spacing;
-    doc["time"]["duration"] = duration;
-    if (!std::isnan(c.density_error)) doc["material"]["density_error"] = c.density_error;
-    if (!std::isnan(c.cfl)) doc["time"]["cfl"] = c.cfl;
-    if (!c.kernel.empty()) doc["solver"]["kernel"] = c.kernel;
-    if (!c.pressure_force.empty()) doc["solver"]["pressure_force"] = c.pressure_force;
-    return sim::parse_scene(doc.dump(), path_ + " (study variant)");
+void judge_energy(DamBreakOutcome& out) {
+  // Energy is judged over the whole run (it does not end the run: a run that creates a little
+  // energy still has a front to measure).
+  if (out.stable && out.energy_excess > kEnergySlack) {
+    out.stable = false;
+    out.reason = "kinetic energy " + fixed(100 * out.energy_excess, 1) +
+                 "% of the initial potential energy above the energy released (largest at t = " +
+                 fixed(out.energy_excess_time, 3) + " s)";
   }
-
-  const sim::Scene& shipped() const { return shipped_; }
-  double shipped_density_error() const { return shipped_eta_; }
-  const DamBreakGeometry& geometry() const { return geometry_; }
-
-private:
-  std::string path_, text_;
-  sim::Scene shipped_;
-  DamBreakGeometry geometry_;
-  double shipped_eta_ = kNaN;
-};
-
-// One sample of a dam-break run.
-struct FrontSample {
-  double t = 0;        ///< s
-  double front = kNaN; ///< Z_sim = x_front / a
-  int reference = -1;  ///< index of the Martin & Moyce point at this time, or -1
-  bool used = false;   ///< a reference point that enters the front error
-};
-
-struct DamBreakOutcome {
-  std::size_t fluid = 0, boundary = 0;
-  std::vector<FrontSample> samples;
-  double wall_seconds = 0; ///< advance_to only
-  double simulated = 0;    ///< s reached
-  std::uint64_t steps = 0;
-  std::uint64_t cfl_limited = 0, force_limited = 0;
-  double density_error_mean = 0; ///< time mean over the regular samples of density_error_mean
-  double density_error_max = 0;  ///< max over samples of density_error_max
-  double speed_of_sound = 0;
-  /// Largest (KE - KE0 - potential energy released) / PE0 over the samples, and when.
-  double energy_excess = -std::numeric_limits<double>::infinity();
-  double energy_excess_time = 0;
-  bool stable = true;
-  std::string reason; ///< why unstable ("" when stable)
-  // Front error over the reference points used.
-  double rms = kNaN, bias = kNaN;
-  int points_used = 0;
-};
+}
 
 DamBreakOutcome run_dam_break(const DamBreakScenes& scenes, const DamBreakCase& c,
                               const std::vector<ReferencePoint>& reference) {
@@ -347,10 +374,7 @@ DamBreakOutcome run_dam_break(const DamBreakScenes& scenes, const DamBreakCase& 
   std::sort(stops.begin(), stops.end(), [](const Stop& l, const Stop& r) { return l.t < r.t; });
 
   const sim::StateStats initial = solver.stats();
-  const double h = scene.support_radius() / 2.0; // smoothing length of the CFL limit
-  const double v_max = scene.material.max_speed > 0 ? scene.material.max_speed : 0.0;
-  const double dt_cfl = scene.time.cfl * h / (solver.speed_of_sound() + v_max);
-  const double step_budget = kStepBudgetFactor * (t_end / dt_cfl) + 1000.0;
+  const double budget = step_budget(scene, solver.speed_of_sound(), t_end);
   const double link = kSprayLinkRadius * scene.support_radius();
   const double wall_margin = kFarWallMargin * scene.support_radius();
 
@@ -360,9 +384,7 @@ DamBreakOutcome run_dam_break(const DamBreakScenes& scenes, const DamBreakCase& 
   for (const Stop& stop : stops) {
     const auto start = std::chrono::steady_clock::now();
     try {
-      const sim::AdvanceReport report = solver.advance_to(stop.t);
-      out.cfl_limited += report.limits[static_cast<std::size_t>(sim::StepLimit::cfl)];
-      out.force_limited += report.limits[static_cast<std::size_t>(sim::StepLimit::force)];
+      add_report(out, solver.advance_to(stop.t));
     } catch (const RunError& e) {
       out.wall_seconds += seconds_since(start);
       out.stable = false;
@@ -389,35 +411,12 @@ DamBreakOutcome run_dam_break(const DamBreakScenes& scenes, const DamBreakCase& 
     }
     out.samples.push_back(sample);
 
-    const double released = initial.potential_energy - st.potential_energy;
-    const double excess =
-        (st.kinetic_energy - initial.kinetic_energy - released) / initial.potential_energy;
-    if (excess > out.energy_excess) out.energy_excess = excess, out.energy_excess_time = stop.t;
-    if (st.density_error_max > kUnstableDensityError) {
-      out.stable = false;
-      out.reason = "density error " + fixed(100 * st.density_error_max, 1) +
-                   "% at t = " + fixed(stop.t, 3) + " s";
-    } else if (st.escaped > 0) {
-      out.stable = false;
-      out.reason =
-          std::to_string(st.escaped) + " particles escaped by t = " + fixed(stop.t, 3) + " s";
-    } else if (static_cast<double>(solver.steps()) > step_budget) {
-      out.stable = false;
-      out.reason = "step budget (" + fixed(step_budget, 0) +
-                   " steps) exceeded at t = " + fixed(stop.t, 3) + " s";
-    }
+    judge_sample(out, initial, st, solver.steps(), budget, stop.t);
     if (!out.stable) break;
   }
   out.steps = solver.steps();
   out.density_error_mean = mean_count ? mean_sum / mean_count : kNaN;
-  // Energy is judged over the whole run (it does not end the run: a run that creates a little
-  // energy still has a front to measure).
-  if (out.stable && out.energy_excess > kEnergySlack) {
-    out.stable = false;
-    out.reason = "kinetic energy " + fixed(100 * out.energy_excess, 1) +
-                 "% of the initial potential energy above the energy released (largest at t = " +
-                 fixed(out.energy_excess_time, 3) + " s)";
-  }
+  judge_energy(out);
 
   // Front error over the experimental points reached with the front clear of the far wall.
   double sum2 = 0, sum = 0;
@@ -464,6 +463,8 @@ std::string out_path(const StudySettings& settings, const std::string& file) {
   return (fs::path(settings.out_dir) / file).string();
 }
 
+namespace {
+
 // The columns every dam-break sweep shares, after its own case columns.
 const std::vector<std::string> kOutcomeColumns = {"particles",
                                                   "boundary_particles",
@@ -503,7 +504,8 @@ std::vector<std::string> outcome_cells(const DamBreakOutcome& o) {
           text_cell(o.reason)};
 }
 
-// A table with the case columns, the shared outcome columns, then `extra` columns.
+} // namespace
+
 CsvTable outcome_table(std::vector<std::string> case_columns,
                        const std::vector<std::string>& extra) {
   CsvTable table;
@@ -520,6 +522,8 @@ void add_row(CsvTable& table, std::vector<std::string> case_cells, const DamBrea
   case_cells.insert(case_cells.end(), extra.begin(), extra.end());
   table.rows.push_back(std::move(case_cells));
 }
+
+namespace {
 
 std::vector<std::string> dam_break_front(const StudySettings& settings, const SolverPlan& plan,
                                          const DamBreakScenes& scenes,
@@ -555,7 +559,7 @@ std::vector<std::string> compressibility(const StudySettings& settings, const So
   for (double eta : plan.density_errors) {
     DamBreakCase c;
     c.spacing = plan.sweep_spacing;
-    c.density_error = eta;
+    c.pressure.eta = eta;
     const DamBreakOutcome o = run_dam_break(scenes, c, reference);
     log_line(settings, "compressibility: eta " + cell(eta) + ": " + summary(o));
     add_row(table, {cell(eta), cell(c.spacing), cell(o.speed_of_sound)}, o,
@@ -723,6 +727,10 @@ std::vector<std::string> hydrostatic(const StudySettings& settings, const Solver
 
 } // namespace
 
+} // namespace tait::study::internal
+
+namespace tait::study {
+
 const std::vector<std::string>& solver_sweep_names() {
   static const std::vector<std::string> names = {"dam_break_front", "compressibility", "cfl",
                                                  "kernels_forms", "hydrostatic"};
@@ -730,10 +738,11 @@ const std::vector<std::string>& solver_sweep_names() {
 }
 
 SolverPlan solver_plan(bool quick) {
-  return make_plan(quick);
+  return internal::make_plan(quick);
 }
 
 std::vector<std::string> run_solver_sweeps(const StudySettings& settings) {
+  using namespace internal;
   const SolverPlan plan = make_plan(settings.quick);
   const auto& names = solver_sweep_names();
   const bool any = std::any_of(names.begin(), names.end(),
@@ -743,22 +752,24 @@ std::vector<std::string> run_solver_sweeps(const StudySettings& settings) {
   auto append = [&](const std::vector<std::string>& paths) {
     written.insert(written.end(), paths.begin(), paths.end());
   };
-  const bool dam_needed = selected(settings, "dam_break_front") ||
-                          selected(settings, "compressibility") || selected(settings, "cfl") ||
-                          selected(settings, "kernels_forms");
+  // Every sweep but the hydrostatic one runs the dam-break column; the scene and the reference
+  // are read once for all of them.
+  const bool dam_needed = std::any_of(names.begin(), names.end(), [&](const std::string& n) {
+    return n != "hydrostatic" && selected(settings, n);
+  });
+  std::optional<DamBreakScenes> scenes;
+  std::vector<ReferencePoint> reference;
   if (dam_needed) {
-    const DamBreakScenes scenes(settings.source_dir);
-    const std::vector<ReferencePoint> reference = read_reference(
-        (fs::path(settings.source_dir) / "data" / "reference" / "martin_moyce_1952_n2.csv")
-            .string());
-    if (selected(settings, "dam_break_front"))
-      append(dam_break_front(settings, plan, scenes, reference));
-    if (selected(settings, "compressibility"))
-      append(compressibility(settings, plan, scenes, reference));
-    if (selected(settings, "cfl")) append(cfl_sweep(settings, plan, scenes, reference));
-    if (selected(settings, "kernels_forms"))
-      append(kernels_forms(settings, plan, scenes, reference));
+    scenes.emplace(settings.source_dir);
+    reference = martin_moyce_reference(settings.source_dir);
   }
+  if (selected(settings, "dam_break_front"))
+    append(dam_break_front(settings, plan, *scenes, reference));
+  if (selected(settings, "compressibility"))
+    append(compressibility(settings, plan, *scenes, reference));
+  if (selected(settings, "cfl")) append(cfl_sweep(settings, plan, *scenes, reference));
+  if (selected(settings, "kernels_forms"))
+    append(kernels_forms(settings, plan, *scenes, reference));
   if (selected(settings, "hydrostatic")) append(hydrostatic(settings, plan));
   return written;
 }

@@ -1,0 +1,162 @@
+// Internal to the study (pipeline/study): the 2-D dam-break column against Martin & Moyce (1952)
+// and the CSV helpers that the solver sweeps share. Defined in study_sim.cpp and used there by
+// the dam-break, compressibility, CFL and kernel sweeps, and by solver sweeps in files of their
+// own. Not part of the study's interface (study.h).
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "study/study.h"
+#include "tait/sim/scene.h"
+#include "tait/sim/solver.h"
+
+namespace tait::study::internal {
+
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// ---- Helpers ----------------------------------------------------------------------------------
+
+/// The whole file at `path`; InputError when it cannot be read.
+std::string read_text(const std::string& path);
+/// Sends `line` to settings.log when there is one.
+void log_line(const StudySettings& settings, const std::string& line);
+/// `v` with `digits` decimals, for log lines and reasons.
+std::string fixed(double v, int digits);
+std::string yes_no(bool b);
+/// Free text made safe for a bare CSV cell (commas, quotes and newlines become ';').
+std::string text_cell(std::string s);
+/// DIR/file of the study's output folder.
+std::string out_path(const StudySettings& settings, const std::string& file);
+/// Equal up to round-off (for "is this the shipped default" columns).
+bool same(double a, double b);
+
+// ---- Pressure solver of a variant --------------------------------------------------------------
+
+/// The pressure solver a study case asks for. "" keeps the scene's. With "wcsph", eta (when not
+/// NaN) replaces whichever of stiffness, speed_of_sound and density_error the scene gives; with
+/// "dfsph" every equation-of-state key is erased (docs/scene-format.md refuses them with DFSPH)
+/// and the tolerances (when not NaN) are set.
+struct PressureSolverChoice {
+  std::string solver;
+  double eta = kNaN;
+  double density_tolerance = kNaN;
+  double divergence_tolerance = kNaN;
+};
+
+/// Applies `choice` to a scene document (its "material" and "solver" objects).
+void apply_pressure_solver(nlohmann::json& doc, const PressureSolverChoice& choice);
+
+// ---- The dam break ----------------------------------------------------------------------------
+
+/// One Martin & Moyce point, dimensionless.
+struct ReferencePoint {
+  double T = 0, Z = 0;
+};
+
+/// data/reference/martin_moyce_1952_n2.csv of the source tree (kMartinMoycePoints points).
+std::vector<ReferencePoint> martin_moyce_reference(const std::string& source_dir);
+
+/// The dam-break scene: data/scenes/dam_break_2d_column.json with the tank lengthened (see
+/// kTankLengthInColumns in study_sim.cpp) and the given keys replaced.
+struct DamBreakCase {
+  double spacing = 0;
+  double cfl = kNaN;             ///< NaN: the scene's
+  std::string kernel;            ///< "": the scene's
+  std::string pressure_force;    ///< "": the scene's
+  PressureSolverChoice pressure; ///< default: the scene's (WCSPH at its eta)
+};
+
+struct DamBreakGeometry {
+  double a = 0;        ///< column width, m
+  double omega = 0;    ///< sqrt(2 g / a), 1/s
+  double x0 = 0;       ///< x of the wall behind the column, m
+  double far_wall = 0; ///< x of the far wall, m
+};
+
+class DamBreakScenes {
+public:
+  explicit DamBreakScenes(const std::string& source_dir);
+
+  sim::Scene make(const DamBreakCase& c, double duration) const;
+
+  const sim::Scene& shipped() const { return shipped_; }
+  double shipped_density_error() const { return shipped_eta_; }
+  const DamBreakGeometry& geometry() const { return geometry_; }
+
+private:
+  std::string path_, text_;
+  sim::Scene shipped_;
+  DamBreakGeometry geometry_;
+  double shipped_eta_ = kNaN;
+};
+
+/// One sample of a dam-break run.
+struct FrontSample {
+  double t = 0;        ///< s
+  double front = kNaN; ///< Z_sim = x_front / a
+  int reference = -1;  ///< index of the Martin & Moyce point at this time, or -1
+  bool used = false;   ///< a reference point that enters the front error
+};
+
+struct DamBreakOutcome {
+  std::size_t fluid = 0, boundary = 0;
+  std::vector<FrontSample> samples;
+  double wall_seconds = 0; ///< advance_to only
+  double simulated = 0;    ///< s reached
+  std::uint64_t steps = 0;
+  std::uint64_t cfl_limited = 0, force_limited = 0;
+  double density_error_mean = 0; ///< time mean over the regular samples of density_error_mean
+  double density_error_max = 0;  ///< max over samples of density_error_max
+  double speed_of_sound = 0;
+  /// DFSPH's Jacobi iterations summed over the steps (0 with WCSPH), and the solves that
+  /// stopped at their iteration cap above tolerance (AdvanceReport).
+  std::uint64_t density_iterations = 0, divergence_iterations = 0, iteration_cap_hits = 0;
+  /// Largest (KE - KE0 - potential energy released) / PE0 over the samples, and when.
+  double energy_excess = -std::numeric_limits<double>::infinity();
+  double energy_excess_time = 0;
+  bool stable = true;
+  std::string reason; ///< why unstable ("" when stable)
+  // Front error over the reference points used.
+  double rms = kNaN, bias = kNaN;
+  int points_used = 0;
+};
+
+/// The study's stability criteria (study_sim.cpp, "Stability criteria"). The most steps a run
+/// to t_end may take: kStepBudgetFactor times the steps the CFL limit predicts at the scene's
+/// expected speed (plus the sound speed with WCSPH).
+double step_budget(const sim::Scene& scene, double speed_of_sound, double t_end);
+/// Adds one advance_to's step limits and DFSPH iterations to `out`.
+void add_report(DamBreakOutcome& out, const sim::AdvanceReport& report);
+/// Judges the state `st` at time t: records the energy excess over `initial`, and marks `out`
+/// unstable (with the reason) when the density error, an escaped particle or the step count
+/// (against `budget`) fails the criteria.
+void judge_sample(DamBreakOutcome& out, const sim::StateStats& initial, const sim::StateStats& st,
+                  std::uint64_t steps, double budget, double t);
+/// The run-wide energy test: marks a stable `out` unstable when its energy excess is too large.
+void judge_energy(DamBreakOutcome& out);
+
+DamBreakOutcome run_dam_break(const DamBreakScenes& scenes, const DamBreakCase& c,
+                              const std::vector<ReferencePoint>& reference);
+
+/// wall_seconds / simulated (NaN before any simulated time).
+double per_simulated_second(const DamBreakOutcome& o);
+/// simulated / steps (NaN without steps).
+double mean_dt(const DamBreakOutcome& o);
+/// part / whole (NaN for whole = 0).
+double fraction(std::uint64_t part, std::uint64_t whole);
+/// One log line of an outcome (particles, steps, time, front and density errors).
+std::string summary(const DamBreakOutcome& o);
+
+/// A table with the case columns, the columns every dam-break sweep shares, then `extra`.
+CsvTable outcome_table(std::vector<std::string> case_columns,
+                       const std::vector<std::string>& extra);
+/// A row of an outcome_table: the case cells, the outcome's shared cells, then `extra`.
+void add_row(CsvTable& table, std::vector<std::string> case_cells, const DamBreakOutcome& o,
+             const std::vector<std::string>& extra);
+
+} // namespace tait::study::internal

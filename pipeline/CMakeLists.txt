@@ -13,6 +13,7 @@ add_library(tait_pipeline STATIC
   cmd_study.cpp
   study/study_common.cpp
   study/study_sim.cpp
+  study/study_pressure.cpp
   study/study_reconstruct.cpp)
 target_include_directories(tait_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tait_pipeline

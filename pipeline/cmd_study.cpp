@@ -280,9 +280,13 @@ int run_study(const StudyOptions& options) {
 #endif
   doc["sweeps"] = sweeps;
   doc["wall_seconds"] = seconds_since(start);
-  doc["plan"] = {{"dam_spacings", plan.dam_spacings},     {"sweep_spacing", plan.sweep_spacing},
-                 {"density_errors", plan.density_errors}, {"cfl_numbers", plan.cfl_numbers},
-                 {"hydro_spacings", plan.hydro_spacings}, {"hydro_settle", plan.hydro_settle}};
+  doc["plan"] = {
+      {"dam_spacings", plan.dam_spacings},     {"sweep_spacing", plan.sweep_spacing},
+      {"density_errors", plan.density_errors}, {"cfl_numbers", plan.cfl_numbers},
+      {"hydro_spacings", plan.hydro_spacings}, {"hydro_settle", plan.hydro_settle},
+      {"wcsph_etas", plan.wcsph_etas},         {"dfsph_tolerances", plan.dfsph_tolerances},
+      {"corner_scene", plan.corner_scene},     {"corner_spacing_scale", plan.corner_spacing_scale},
+      {"corner_window", plan.corner_window}};
   const std::string study_json = (fs::path(options.out) / "study.json").string();
   write_json_atomically(study_json, doc);
 
@@ -317,7 +321,8 @@ Command add_study_command(CLI::App& root) {
       ->required();
   app->add_option("--only", options->only,
                   "run only the sweeps whose name starts with PREFIX (dam_break_front, "
-                  "compressibility, cfl, kernels_forms, hydrostatic, reconstruction...)");
+                  "compressibility, cfl, kernels_forms, hydrostatic, pressure_solvers, "
+                  "reconstruction...)");
   app->add_flag("--no-report", options->no_report,
                 "write the CSVs and study.json only (no plots, no accuracy.md)");
   app->add_option("--source-dir", options->source_dir,

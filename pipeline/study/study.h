@@ -52,6 +52,13 @@ struct SolverPlan {
   std::vector<double> cfl_numbers;    ///< cfl: CFL numbers lambda
   std::vector<double> hydro_spacings; ///< hydrostatic: particle spacings, m
   double hydro_settle = 0;            ///< hydrostatic: simulated settling time, s
+  // pressure_solvers (study_pressure.cpp): WCSPH against DFSPH, on the column at sweep_spacing
+  // and on a corner dam break; one row per WCSPH eta, then one per DFSPH tolerance, in order.
+  std::vector<double> wcsph_etas;       ///< WCSPH material.density_error eta
+  std::vector<double> dfsph_tolerances; ///< DFSPH density_tolerance (= divergence_tolerance)
+  std::string corner_scene;             ///< file in data/scenes of the corner dam break
+  double corner_spacing_scale = 0;      ///< its particle_spacing times this
+  double corner_window = 0;             ///< simulated time of each corner run, s
 };
 /// The plan of the quick or the full study.
 SolverPlan solver_plan(bool quick);
@@ -59,7 +66,7 @@ SolverPlan solver_plan(bool quick);
 inline constexpr int kMartinMoycePoints = 9;
 
 /// The solver sweeps (dam break against Martin & Moyce, compressibility, CFL, kernels and forms,
-/// hydrostatic pressure). Returns the paths of the CSV files written.
+/// hydrostatic pressure, WCSPH against DFSPH). Returns the paths of the CSV files written.
 std::vector<std::string> run_solver_sweeps(const StudySettings& settings);
 
 /// The reconstruction sweeps (voxel size x kernel x anisotropic smoothing on analytic shapes and

@@ -1,7 +1,7 @@
 // Internal to the study (pipeline/study): the 2-D dam-break column against Martin & Moyce (1952)
 // and the CSV helpers that the solver sweeps share. Defined in study_sim.cpp and used there by
-// the dam-break, compressibility, CFL and kernel sweeps, and by solver sweeps in files of their
-// own. Not part of the study's interface (study.h).
+// the dam-break, compressibility, CFL and kernel sweeps, and by study_pressure.cpp (WCSPH against
+// DFSPH). Not part of the study's interface (study.h).
 #pragma once
 
 #include <cstdint>
@@ -158,5 +158,13 @@ CsvTable outcome_table(std::vector<std::string> case_columns,
 /// A row of an outcome_table: the case cells, the outcome's shared cells, then `extra`.
 void add_row(CsvTable& table, std::vector<std::string> case_cells, const DamBreakOutcome& o,
              const std::vector<std::string>& extra);
+
+// ---- Sweeps of other files ---------------------------------------------------------------------
+
+/// pressure_solvers (study_pressure.cpp): WCSPH at eta against DFSPH at its tolerances on the
+/// column (part A) and on the corner dam break (part B). Returns the CSV paths written.
+std::vector<std::string> pressure_solvers(const StudySettings& settings, const SolverPlan& plan,
+                                          const DamBreakScenes& scenes,
+                                          const std::vector<ReferencePoint>& reference);
 
 } // namespace tait::study::internal

@@ -1,10 +1,10 @@
 // Solver sweeps of the study (docs/accuracy.md): the dam break of Martin & Moyce (1952) at several
 // particle spacings, compressibility (target density error eta), CFL number, kernels and pressure
-// forms, and the hydrostatic pressure profile; the dam-break machinery is shared through
-// study_dam_break.h. Every case is a real scene: the JSON text of a shipped scene (data/scenes)
-// with a few keys changed, parsed by tait::sim::parse_scene and run through the public Solver
-// API. Timings are the wall clock of Solver::advance_to only (not the set-up, not the
-// measurements taken between samples).
+// forms, and the hydrostatic pressure profile; the dam-break machinery is shared with the
+// pressure-solver sweep (study_pressure.cpp) through study_dam_break.h. Every case is a real
+// scene: the JSON text of a shipped scene (data/scenes) with a few keys changed, parsed by
+// tait::sim::parse_scene and run through the public Solver API. Timings are the wall clock of
+// Solver::advance_to only (not the set-up, not the measurements taken between samples).
 #include "study/study_dam_break.h"
 
 #include <algorithm>
@@ -96,11 +96,23 @@ SolverPlan make_plan(bool quick) {
   SolverPlan p;
   p.density_errors = {0.03, 0.01, 0.003, 0.001};
   p.cfl_numbers = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0};
+  // pressure_solvers: the three eta; DFSPH's tolerances in the same steps of about 3,
+  // from WCSPH's default 1% down one step past DFSPH's default 0.1% (the range where either
+  // method is a practical choice; the same cases in the quick and the full study).
+  p.wcsph_etas = {0.03, 0.01, 0.003};
+  p.dfsph_tolerances = {0.01, 0.003, 0.001, 0.0003};
   if (quick) {
     p.dam_spacings = {0.01, 0.008, 0.0057};
     p.sweep_spacing = 0.01;
     p.hydro_spacings = {0.06, 0.05, 0.04};
     p.hydro_settle = 2.5;
+    // The corner dam break's preview scene at 2.5 cm instead of 2 cm (8,192 particles instead
+    // of 16,000) over its first 0.1 s (3 frames): the column has started to fall, and the seven
+    // cases take about 17 s together on 1 thread (at 2 cm: 46 s, most of it WCSPH at eta = 0.3%,
+    // whose steps shrink with sqrt(eta)).
+    p.corner_scene = "corner_dam_break_preview.json";
+    p.corner_spacing_scale = 1.25;
+    p.corner_window = 0.1;
   } else {
     // Four spacings, halving twice by sqrt(2) steps down to below the shipped scene's 4 mm.
     p.dam_spacings = {0.008, 0.0057, 0.004, 0.0028};
@@ -109,6 +121,12 @@ SolverPlan make_plan(bool quick) {
     p.sweep_spacing = 0.0057;
     p.hydro_spacings = {0.04, 0.03, 0.02};
     p.hydro_settle = 3.0;
+    // The corner dam break at about half its 129,600 particles (the spacing times 2^(1/3):
+    // 65,536 = 32 x 64 x 32 on the lattice) over its first 0.5 s, the collapse included (the
+    // window of README's WCSPH-against-DFSPH bench).
+    p.corner_scene = "corner_dam_break.json";
+    p.corner_spacing_scale = std::cbrt(2.0);
+    p.corner_window = 0.5;
   }
   return p;
 }
@@ -732,8 +750,9 @@ std::vector<std::string> hydrostatic(const StudySettings& settings, const Solver
 namespace tait::study {
 
 const std::vector<std::string>& solver_sweep_names() {
-  static const std::vector<std::string> names = {"dam_break_front", "compressibility", "cfl",
-                                                 "kernels_forms", "hydrostatic"};
+  static const std::vector<std::string> names = {
+      "dam_break_front", "compressibility", "cfl",
+      "kernels_forms",   "hydrostatic",     "pressure_solvers"};
   return names;
 }
 
@@ -752,8 +771,8 @@ std::vector<std::string> run_solver_sweeps(const StudySettings& settings) {
   auto append = [&](const std::vector<std::string>& paths) {
     written.insert(written.end(), paths.begin(), paths.end());
   };
-  // Every sweep but the hydrostatic one runs the dam-break column; the scene and the reference
-  // are read once for all of them.
+  // Every sweep but the hydrostatic one runs the dam-break column (pressure_solvers also the
+  // corner dam break); the scene and the reference are read once for all of them.
   const bool dam_needed = std::any_of(names.begin(), names.end(), [&](const std::string& n) {
     return n != "hydrostatic" && selected(settings, n);
   });
@@ -771,6 +790,8 @@ std::vector<std::string> run_solver_sweeps(const StudySettings& settings) {
   if (selected(settings, "kernels_forms"))
     append(kernels_forms(settings, plan, *scenes, reference));
   if (selected(settings, "hydrostatic")) append(hydrostatic(settings, plan));
+  if (selected(settings, "pressure_solvers"))
+    append(pressure_solvers(settings, plan, *scenes, reference));
   return written;
 }
 

@@ -678,6 +678,168 @@ def hydrostatic_section(directory, study, md):
     image(md, directory, name, "hydrostatic error against wall time")
 
 
+# ---- Pressure solvers ---------------------------------------------------------------------------
+
+def pressure_label(row):
+    """η for a WCSPH row, τ (density = divergence tolerance) for a DFSPH row."""
+    if row["solver"] == "dfsph":
+        return "DFSPH τ " + pct(num(row["density_tolerance"]))
+    return "WCSPH η " + pct(num(row["eta"]))
+
+
+def pressure_mark(row):
+    text = pressure_label(row)
+    if yes(row, "dfsph_default"):
+        return text + " (DFSPH's default)"
+    return mark(text, row)
+
+
+def iterations(row):
+    if row["solver"] != "dfsph":
+        return "–"
+    return f"{g(num(row['density_iterations_per_step']), 3)} / " \
+           f"{g(num(row['divergence_iterations_per_step']), 2)}"
+
+
+def pressure_table(rows, front):
+    body = []
+    for r in rows:
+        cells = [pressure_mark(r), r["particles"], pct(num(r["density_error_mean"])),
+                 pct(num(r["density_error_max"]))]
+        if front:
+            cells.append(g(num(r["rms_error"])))
+        cells += [g(num(r["wall_per_simulated_second"])), seconds(num(r["wall_seconds"])),
+                  r["steps"], g(num(r["mean_dt"])), iterations(r), r["iteration_cap_hits"],
+                  ("yes" if yes(r, "stable") else "**no** " + r.get("reason", ""))]
+        body.append(cells)
+    header = ["solver and setting", "fluid particles", "mean density error",
+              "max density error"]
+    if front:
+        header.append("RMS error of Z")
+    header += ["wall s per simulated s", "wall time", "steps", "mean dt (s)",
+               "iterations per step (density / divergence)", "solves at the cap", "stable"]
+    return table(header, body)
+
+
+def pressure_reading(rows, key, what, fmt):
+    """Sentences computed from the rows: the Pareto front of cost against `key`, and for each
+    stable WCSPH row the cheapest stable DFSPH row that is at least as accurate by `key` (`fmt`
+    formats a value of `key`)."""
+    ok = [r for r in rows if yes(r, "stable")
+          and finite(num(r["wall_per_simulated_second"]), num(r[key]))]
+    if not ok:
+        return f"No case finished stably with a {what}; there is nothing to compare."
+    front = pareto_front([(num(r["wall_per_simulated_second"]), num(r[key]), pressure_label(r))
+                          for r in ok])
+    out = [f"On the Pareto front of wall time against {what}: "
+           + ", ".join(p[2] for p in front) + "."]
+    pairs = []
+    for w in (r for r in ok if r["solver"] == "wcsph"):
+        better = [d for d in ok if d["solver"] == "dfsph" and num(d[key]) <= num(w[key])]
+        if not better:
+            pairs.append(f"WCSPH η {pct(num(w['eta']))} ({fmt(num(w[key]))}): none")
+            continue
+        d = min(better, key=lambda r: num(r["wall_per_simulated_second"]))
+        ratio = num(d["wall_per_simulated_second"]) / num(w["wall_per_simulated_second"])
+        pairs.append(f"WCSPH η {pct(num(w['eta']))} ({fmt(num(w[key]))}): DFSPH τ "
+                     f"{pct(num(d['density_tolerance']))} ({fmt(num(d[key]))}) at "
+                     f"{g(ratio, 2)}× its wall time")
+    if pairs:
+        out.append(f"The cheapest stable DFSPH case with at most each WCSPH case's {what}: "
+                   + "; ".join(pairs) + ".")
+    return " ".join(out)
+
+
+def unstable_text(rows):
+    bad = [r for r in rows if not yes(r, "stable")]
+    if not bad:
+        return "Every case is stable by the stability criterion."
+    return ("Unstable by the stability criterion (left out of the comparisons and drawn as "
+            "crosses): " + "; ".join(f"{pressure_label(r)}: {r['reason']}" for r in bad) + ".")
+
+
+def pressure_series(rows, key):
+    """Tradeoff-plot series, one per solver, of wall s per simulated s against `key`."""
+    series = []
+    for solver, name, style in (("wcsph", "WCSPH, target η", {"marker": "o",
+                                                              "color": "tab:blue"}),
+                                ("dfsph", "DFSPH, tolerance τ", {"marker": "s",
+                                                                 "color": "tab:green"})):
+        mine = [r for r in rows if r["solver"] == solver]
+        series.append({
+            "name": name, "style": style,
+            "points": [(num(r["wall_per_simulated_second"]), num(r[key]),
+                        pressure_label(r).split(" ", 1)[1], yes(r, "default"))
+                       for r in mine if yes(r, "stable")],
+            "failed": [(num(r["wall_per_simulated_second"]), num(r[key]),
+                        pressure_label(r).split(" ", 1)[1]) for r in mine
+                       if not yes(r, "stable")]})
+    return series
+
+
+def pressure_plots(directory, md, rows, prefix, title, plots):
+    for suffix, key, ylabel, question in plots:
+        name = f"{prefix}_{suffix}.png"
+        tradeoff_plot(os.path.join(directory, name), pressure_series(rows, key),
+                      "wall s per simulated s", ylabel, f"{title}: {question}")
+        image(md, directory, name, f"{ylabel} against cost, WCSPH and DFSPH ({title})")
+
+
+DENSITY_PLOTS = [
+    ("cost", "density_error_mean", "mean density error max(ρ/ρ0 − 1, 0)",
+     "what does a lower mean compression cost?"),
+    ("max", "density_error_max", "largest density error ρ/ρ0 − 1",
+     "what does a lower largest compression cost?")]
+
+
+def pressure_section(directory, study, md):
+    column = read_csv(directory, "pressure_solvers.csv")
+    corner = read_csv(directory, "pressure_solvers_corner.csv")
+    if column is None and corner is None:
+        return
+    md.append("## Pressure solvers: WCSPH against DFSPH\n")
+    md.append(
+        "`solver.pressure_solver` wcsph (the Tait equation at `material.density_error` η, "
+        "every other equation-of-state key removed) against dfsph (Bender & Koschier 2017; the "
+        "equation-of-state keys removed, `solver.density_tolerance` τ and "
+        "`solver.divergence_tolerance` both set to τ, so one number sets both solves' accuracy "
+        "and τ = 0.1% is DFSPH's default). The star is WCSPH at η = 1%, what a scene that names "
+        "no pressure keys gets. Density errors as in the compressibility sweep: *mean* is the "
+        "time mean over the samples of the mean over particles of max(ρ/ρ0 − 1, 0), *max* the "
+        "largest ρ/ρ0 − 1 of any particle at any sample. DFSPH's iterations are its Jacobi "
+        "velocity corrections per step in the constant-density and the divergence-free solve; "
+        "a solve that stops at its cap above its tolerance is counted.\n")
+    if column:
+        sp = num(column[0]["spacing"])
+        md.append(f"### The dam-break column at {1000 * sp:.3g} mm (against Martin & Moyce)\n")
+        md.append("The dam break of the sections above, samples every 5 ms and at the "
+                  "experiment's times, the same stability criterion.\n")
+        md.append(pressure_table(column, front=True))
+        md.append("**Reading.** " + unstable_text(column) + " "
+                  + pressure_reading(column, "density_error_mean", "mean density error", pct)
+                  + " " + pressure_reading(column, "rms_error", "front error (RMS of Z)", g)
+                  + "\n")
+        pressure_plots(directory, md, column, "pressure_solvers", "2-D column",
+                       DENSITY_PLOTS[:1] + [
+                           ("front", "rms_error", "RMS error of Z against experiment",
+                            "does the solver move the front?")] + DENSITY_PLOTS[1:])
+    if corner:
+        r0 = corner[0]
+        md.append(f"### The corner dam break at {1000 * num(r0['spacing']):.3g} mm "
+                  f"(`{r0['scene']}`, {r0['particles']} particles, "
+                  f"{g(num(r0['simulated']), 2)} s)\n")
+        md.append("Samples at the scene's frames (the steps `tait simulate` takes), the state at "
+                  "rest at t = 0 left out of the mean. There is no experiment to compare a front "
+                  "with here: only cost and density error.\n")
+        md.append(pressure_table(corner, front=False))
+        md.append("**Reading.** " + unstable_text(corner) + " "
+                  + pressure_reading(corner, "density_error_mean", "mean density error", pct)
+                  + " " + pressure_reading(corner, "density_error_max", "max density error", pct)
+                  + "\n")
+        pressure_plots(directory, md, corner, "pressure_solvers_corner", "corner dam break",
+                       DENSITY_PLOTS)
+
+
 def reconstruction_section(directory, md):
     here = os.path.dirname(os.path.abspath(__file__))
     path = os.path.join(here, "reconstruct_report.py")
@@ -737,6 +899,7 @@ def main(argv):
     cfl_section(directory, study, md)
     kernels_section(directory, study, md)
     hydrostatic_section(directory, study, md)
+    pressure_section(directory, study, md)
     reconstruction_section(directory, md)
     path = os.path.join(directory, "accuracy.md")
     tmp = path + ".tmp"

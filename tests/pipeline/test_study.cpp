@@ -207,6 +207,94 @@ void check_dam_break_convergence(const fs::path& out) {
   EXPECT_LT(mid, coarse) << "the front does not converge with the spacing";
 }
 
+// A stable DFSPH case's mean density error over the samples may be at most this many times its
+// density tolerance: the tolerance bounds the mean predicted compression at the end of every
+// constant-density solve, and the density summed after the drift differs from the prediction
+// by round-off and the prediction's linearity in dt (docs/scene-format.md). Measured in the
+// quick study: 0.35-0.86 tau at tau >= 0.1% and 0.7-1.7 tau at 0.03% (the tightest, where that
+// difference weighs most). A solve that stopped short, or pressure that missed the walls, leaves
+// compressions of several percent and fails it.
+constexpr double kDfsphMeanErrorBand = 3.0;
+
+// Checks the rows of one pressure_solvers table against the plan: the cases in order, finite
+// positive timings, and what each solver's setting must do to its rows.
+void check_pressure_rows(const Csv& csv, const tait::study::SolverPlan& plan, const char* name) {
+  SCOPED_TRACE(name);
+  const std::size_t wcsph = plan.wcsph_etas.size();
+  ASSERT_EQ(csv.rows.size(), wcsph + plan.dfsph_tolerances.size());
+  int defaults = 0, dfsph_defaults = 0;
+  std::vector<const std::map<std::string, std::string>*> stable_dfsph;
+  for (std::size_t i = 0; i < csv.rows.size(); ++i) {
+    const auto& row = csv.rows[i];
+    const bool is_wcsph = i < wcsph;
+    EXPECT_EQ(row.at("solver"), is_wcsph ? "wcsph" : "dfsph") << "row " << i;
+    if (is_wcsph) {
+      EXPECT_DOUBLE_EQ(number(row, "eta"), plan.wcsph_etas[i]);
+      EXPECT_GT(number(row, "speed_of_sound"), 0.0);
+      // WCSPH is the default pressure solver and these eta its working range (the same eta
+      // are stable in the compressibility sweep): none may fail the criterion.
+      EXPECT_EQ(row.at("stable"), "yes") << "eta " << row.at("eta") << ": " << row.at("reason");
+    } else {
+      const double tolerance = plan.dfsph_tolerances[i - wcsph];
+      EXPECT_DOUBLE_EQ(number(row, "density_tolerance"), tolerance);
+      EXPECT_DOUBLE_EQ(number(row, "divergence_tolerance"), tolerance);
+      EXPECT_GT(number(row, "density_iterations_per_step"), 0.0) << "tolerance " << tolerance;
+      if (row.at("stable") == "yes") {
+        stable_dfsph.push_back(&row);
+        EXPECT_LT(number(row, "density_error_mean"), kDfsphMeanErrorBand * tolerance)
+            << "tolerance " << tolerance;
+      }
+    }
+    const double wall = number(row, "wall_seconds");
+    EXPECT_TRUE(std::isfinite(wall) && wall > 0) << "row " << i << ": " << wall;
+    EXPECT_GT(number(row, "wall_per_simulated_second"), 0.0) << "row " << i;
+    EXPECT_GT(number(row, "steps"), 0.0) << "row " << i;
+    EXPECT_TRUE(std::isfinite(number(row, "density_error_max"))) << "row " << i;
+    defaults += row.at("default") == "yes";
+    dfsph_defaults += row.at("dfsph_default") == "yes";
+    if (row.at("dfsph_default") == "yes") {
+      // DFSPH at its shipped tolerances must hold both scenes.
+      EXPECT_EQ(row.at("stable"), "yes") << row.at("reason");
+    }
+  }
+  EXPECT_EQ(defaults, 1) << "WCSPH at eta = 1% is in the plan";
+  EXPECT_EQ(dfsph_defaults, 1) << "DFSPH at its default tolerance is in the plan";
+  // A stiffer WCSPH fluid takes smaller steps; a tighter DFSPH tolerance takes more iterations
+  // and leaves less compression (among the stable cases, in the plan's order: tightening).
+  for (std::size_t i = 1; i < wcsph; ++i)
+    EXPECT_LT(number(csv.rows[i], "mean_dt"), number(csv.rows[i - 1], "mean_dt"));
+  ASSERT_GE(stable_dfsph.size(), 2u);
+  for (std::size_t i = 1; i < stable_dfsph.size(); ++i) {
+    const auto& tight = *stable_dfsph[i];
+    const auto& loose = *stable_dfsph[i - 1];
+    EXPECT_GT(number(tight, "density_iterations_per_step"),
+              number(loose, "density_iterations_per_step"))
+        << tight.at("density_tolerance") << " against " << loose.at("density_tolerance");
+    EXPECT_LT(number(tight, "density_error_mean"), number(loose, "density_error_mean"))
+        << tight.at("density_tolerance") << " against " << loose.at("density_tolerance");
+  }
+}
+
+void check_pressure_solver_csvs(const fs::path& out) {
+  const tait::study::SolverPlan plan = tait::study::solver_plan(true);
+  const Csv column = read_csv(out / "pressure_solvers.csv");
+  check_pressure_rows(column, plan, "pressure_solvers.csv");
+  for (const auto& row : column.rows) {
+    EXPECT_DOUBLE_EQ(number(row, "spacing"), plan.sweep_spacing);
+    if (row.at("stable") != "yes") continue;
+    EXPECT_EQ(number(row, "points_used"), tait::study::kMartinMoycePoints);
+    EXPECT_LT(number(row, "rms_error"), kFrontErrorBand) << row.at("solver");
+  }
+  const Csv corner = read_csv(out / "pressure_solvers_corner.csv");
+  check_pressure_rows(corner, plan, "pressure_solvers_corner.csv");
+  for (const auto& row : corner.rows) {
+    EXPECT_EQ(row.at("scene"), plan.corner_scene);
+    if (row.at("stable") == "yes") {
+      EXPECT_NEAR(number(row, "simulated"), plan.corner_window, 1e-9);
+    }
+  }
+}
+
 void check_reconstruction_rows(const fs::path& out) {
   // Voxel size x method on every shape: each (shape, kernel, smoothing) has the same voxel sizes
   // (the plan is study_reconstruct.cpp's; here only its completeness is checked).
@@ -271,10 +359,17 @@ void check_report(const fs::path& out) {
   EXPECT_NE(md.find("Pareto"), std::string::npos);
   EXPECT_NE(md.find("Halving the spacing costs"), std::string::npos);
   // Every image the report links, and the solver plots by name, are PNG files.
-  std::set<std::string> images = {
-      "dam_break_front.png",       "dam_break_cost.png",  "compressibility_cost.png",
-      "compressibility_front.png", "cfl_cost.png",        "kernels_forms_cost.png",
-      "hydrostatic_profile.png",   "hydrostatic_cost.png"};
+  std::set<std::string> images = {"dam_break_front.png",
+                                  "dam_break_cost.png",
+                                  "compressibility_cost.png",
+                                  "compressibility_front.png",
+                                  "cfl_cost.png",
+                                  "kernels_forms_cost.png",
+                                  "hydrostatic_profile.png",
+                                  "hydrostatic_cost.png",
+                                  "pressure_solvers_cost.png",
+                                  "pressure_solvers_front.png",
+                                  "pressure_solvers_corner_cost.png"};
   for (std::size_t at = md.find("]("); at != std::string::npos; at = md.find("](", at + 2)) {
     const std::size_t end = md.find(')', at);
     const std::string target = md.substr(at + 2, end - at - 2);
@@ -313,6 +408,10 @@ TEST(Study, Quick) {
   {
     SCOPED_TRACE("dam-break front error against spacing");
     check_dam_break_convergence(out);
+  }
+  {
+    SCOPED_TRACE("rows of the pressure-solver CSVs");
+    check_pressure_solver_csvs(out);
   }
   {
     SCOPED_TRACE("rows of the reconstruction CSV");

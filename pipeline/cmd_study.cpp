@@ -316,7 +316,8 @@ Command add_study_command(CLI::App& root) {
       "study", "Accuracy-versus-cost study: solver and reconstruction sweeps, one CSV each, "
                "plots and DIR/accuracy.md (docs/accuracy.md)");
   app->add_flag("--quick", options->quick,
-                "the quick subset (coarse resolutions; about a minute instead of about ten)");
+                "the quick subset (coarse resolutions and short runs: under two minutes on 2 "
+                "cores, against more than ten for the full study)");
   app->add_option("-o,--output", options->out, "output folder for the CSVs, plots and report")
       ->required();
   app->add_option("--only", options->only,

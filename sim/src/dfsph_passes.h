@@ -55,7 +55,7 @@ template <typename Real> struct DfsphView {
         psi(core.boundary.psi.data()) {}
 
   /// fluid(l, lane) over particle i's listed fluid neighbours, then, with walls, wall(l, lane)
-  /// over its boundary neighbours, lane-blocked (neighbour_lists.h); with `gradients`, each
+  /// over its boundary neighbours, in kListChains sums (neighbour_lists.h); with `gradients`, each
   /// lane's weight is the pair's stored gradient factor.
   template <bool kWalls, class FluidLane, class WallLane>
   [[gnu::always_inline]] void lanes(const NeighbourLists& lists,
@@ -98,8 +98,6 @@ void listed_density_pass(SolverCore<Real>& core, const NeighbourLists& lists, co
                             lists, nullptr, i, d.x[i], d.y[i], d.z[i],
                             [&](int l, ListedLane<Real> p) {
                               s.lane[l] += kern.density(p.r2, p.r);
-                              // Only the list's own lanes: the others are the next particle's
-                              // entries.
                               gf[p.k] = kern.gradient_factor(p.r2, p.r);
                             },
                             [&](int l, ListedLane<Real> p) {

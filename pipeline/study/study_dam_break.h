@@ -152,12 +152,15 @@ double fraction(std::uint64_t part, std::uint64_t whole);
 /// One log line of an outcome (particles, steps, time, front and density errors).
 std::string summary(const DamBreakOutcome& o);
 
+/// Whether a table has the front's columns (RMS error, bias, points used): a run with no
+/// experiment to compare with has none.
+enum class Front { measured, none };
 /// A table with the case columns, the columns every dam-break sweep shares, then `extra`.
-CsvTable outcome_table(std::vector<std::string> case_columns,
-                       const std::vector<std::string>& extra);
+CsvTable outcome_table(std::vector<std::string> case_columns, const std::vector<std::string>& extra,
+                       Front front = Front::measured);
 /// A row of an outcome_table: the case cells, the outcome's shared cells, then `extra`.
 void add_row(CsvTable& table, std::vector<std::string> case_cells, const DamBreakOutcome& o,
-             const std::vector<std::string>& extra);
+             const std::vector<std::string>& extra, Front front = Front::measured);
 
 // ---- Sweeps of other files ---------------------------------------------------------------------
 

@@ -194,49 +194,16 @@ DamBreakOutcome run_corner(const sim::Scene& scene, double window) {
 
 std::string corner_part(const StudySettings& settings, const SolverPlan& plan) {
   const CornerScenes scenes(settings.source_dir, plan);
-  CsvTable table;
-  table.columns = kCaseColumns;
-  const std::vector<std::string> outcome = {"scene",
-                                            "particles",
-                                            "boundary_particles",
-                                            "simulated",
-                                            "wall_seconds",
-                                            "wall_per_simulated_second",
-                                            "steps",
-                                            "mean_dt",
-                                            "cfl_limited_fraction",
-                                            "force_limited_fraction",
-                                            "density_error_mean",
-                                            "density_error_max",
-                                            "energy_excess",
-                                            "stable",
-                                            "reason"};
-  table.columns.insert(table.columns.end(), outcome.begin(), outcome.end());
-  table.columns.insert(table.columns.end(), kPressureColumns.begin(), kPressureColumns.end());
+  std::vector<std::string> case_columns = kCaseColumns;
+  case_columns.push_back("scene");
+  CsvTable table = outcome_table(case_columns, kPressureColumns, Front::none);
   for (const PressureSolverChoice& choice : cases_of(plan)) {
     const DamBreakOutcome o = run_corner(scenes.make(choice), scenes.window());
     log_line(settings, "pressure_solvers: " + scenes.name() + " at " + cell(scenes.spacing()) +
                            " m, " + label(choice) + ": " + corner_summary(o));
-    std::vector<std::string> row = case_cells(choice, scenes.spacing());
-    const std::vector<std::string> cells = {scenes.name(),
-                                            std::to_string(o.fluid),
-                                            std::to_string(o.boundary),
-                                            cell(o.simulated),
-                                            cell(o.wall_seconds),
-                                            cell(per_simulated_second(o)),
-                                            std::to_string(o.steps),
-                                            cell(mean_dt(o)),
-                                            cell(fraction(o.cfl_limited, o.steps)),
-                                            cell(fraction(o.force_limited, o.steps)),
-                                            cell(o.density_error_mean),
-                                            cell(o.density_error_max),
-                                            cell(o.energy_excess),
-                                            yes_no(o.stable),
-                                            text_cell(o.reason)};
-    row.insert(row.end(), cells.begin(), cells.end());
-    const std::vector<std::string> extra = pressure_cells(choice, o);
-    row.insert(row.end(), extra.begin(), extra.end());
-    table.rows.push_back(std::move(row));
+    std::vector<std::string> cells = case_cells(choice, scenes.spacing());
+    cells.push_back(scenes.name());
+    add_row(table, cells, o, pressure_cells(choice, o), Front::none);
   }
   const std::string path = out_path(settings, "pressure_solvers_corner.csv");
   write_csv(path, table);

@@ -483,60 +483,50 @@ std::string out_path(const StudySettings& settings, const std::string& file) {
 
 namespace {
 
-// The columns every dam-break sweep shares, after its own case columns.
-const std::vector<std::string> kOutcomeColumns = {"particles",
-                                                  "boundary_particles",
-                                                  "rms_error",
-                                                  "bias",
-                                                  "points_used",
-                                                  "simulated",
-                                                  "wall_seconds",
-                                                  "wall_per_simulated_second",
-                                                  "steps",
-                                                  "mean_dt",
-                                                  "cfl_limited_fraction",
-                                                  "force_limited_fraction",
-                                                  "density_error_mean",
-                                                  "density_error_max",
-                                                  "energy_excess",
-                                                  "stable",
-                                                  "reason"};
-
-std::vector<std::string> outcome_cells(const DamBreakOutcome& o) {
-  return {std::to_string(o.fluid),
-          std::to_string(o.boundary),
-          cell(o.rms),
-          cell(o.bias),
-          std::to_string(o.points_used),
-          cell(o.simulated),
-          cell(o.wall_seconds),
-          cell(per_simulated_second(o)),
-          std::to_string(o.steps),
-          cell(mean_dt(o)),
-          cell(fraction(o.cfl_limited, o.steps)),
-          cell(fraction(o.force_limited, o.steps)),
-          cell(o.density_error_mean),
-          cell(o.density_error_max),
-          cell(o.energy_excess),
-          yes_no(o.stable),
-          text_cell(o.reason)};
-}
+// The columns every dam-break sweep shares, after its own case columns: name, whether it is one
+// of the front's (left out of runs with no experiment to compare with), and its cell.
+struct OutcomeColumn {
+  const char* name;
+  bool front;
+  std::string (*cell_of)(const DamBreakOutcome&);
+};
+using O = const DamBreakOutcome&;
+const OutcomeColumn kOutcomeColumns[] = {
+    {"particles", false, [](O o) { return std::to_string(o.fluid); }},
+    {"boundary_particles", false, [](O o) { return std::to_string(o.boundary); }},
+    {"rms_error", true, [](O o) { return cell(o.rms); }},
+    {"bias", true, [](O o) { return cell(o.bias); }},
+    {"points_used", true, [](O o) { return std::to_string(o.points_used); }},
+    {"simulated", false, [](O o) { return cell(o.simulated); }},
+    {"wall_seconds", false, [](O o) { return cell(o.wall_seconds); }},
+    {"wall_per_simulated_second", false, [](O o) { return cell(per_simulated_second(o)); }},
+    {"steps", false, [](O o) { return std::to_string(o.steps); }},
+    {"mean_dt", false, [](O o) { return cell(mean_dt(o)); }},
+    {"cfl_limited_fraction", false, [](O o) { return cell(fraction(o.cfl_limited, o.steps)); }},
+    {"force_limited_fraction", false, [](O o) { return cell(fraction(o.force_limited, o.steps)); }},
+    {"density_error_mean", false, [](O o) { return cell(o.density_error_mean); }},
+    {"density_error_max", false, [](O o) { return cell(o.density_error_max); }},
+    {"energy_excess", false, [](O o) { return cell(o.energy_excess); }},
+    {"stable", false, [](O o) { return yes_no(o.stable); }},
+    {"reason", false, [](O o) { return text_cell(o.reason); }},
+};
 
 } // namespace
 
-CsvTable outcome_table(std::vector<std::string> case_columns,
-                       const std::vector<std::string>& extra) {
+CsvTable outcome_table(std::vector<std::string> case_columns, const std::vector<std::string>& extra,
+                       Front front) {
   CsvTable table;
   table.columns = std::move(case_columns);
-  table.columns.insert(table.columns.end(), kOutcomeColumns.begin(), kOutcomeColumns.end());
+  for (const OutcomeColumn& c : kOutcomeColumns)
+    if (!c.front || front == Front::measured) table.columns.push_back(c.name);
   table.columns.insert(table.columns.end(), extra.begin(), extra.end());
   return table;
 }
 
 void add_row(CsvTable& table, std::vector<std::string> case_cells, const DamBreakOutcome& o,
-             const std::vector<std::string>& extra) {
-  const std::vector<std::string> cells = outcome_cells(o);
-  case_cells.insert(case_cells.end(), cells.begin(), cells.end());
+             const std::vector<std::string>& extra, Front front) {
+  for (const OutcomeColumn& c : kOutcomeColumns)
+    if (!c.front || front == Front::measured) case_cells.push_back(c.cell_of(o));
   case_cells.insert(case_cells.end(), extra.begin(), extra.end());
   table.rows.push_back(std::move(case_cells));
 }

@@ -74,7 +74,7 @@ template <typename Real> struct FluidParticles {
   /// Per-particle state the pressure solver keeps from step to step (its warm start), the first
   /// solver_state_count of them allocated; sorted, emitted (as 0), removed and checkpointed with
   /// the particles.
-  std::array<Column<Real>, 3> solver_state;
+  std::array<Column<Real>, 4> solver_state;
   std::size_t solver_state_count = 0;
   Column<Real> alpha;            ///< DFSPH's factor alpha_i (allocated only for DFSPH)
   Column<Real> solve_scratch;    ///< DFSPH's per-iteration kappa_i / rho_i
@@ -162,6 +162,7 @@ template <typename Real> struct SolverCore {
   double time = 0; ///< s
   std::uint64_t steps = 0;
   double v2max = 0, a2max = 0;  ///< largest |v|^2 and |a|^2 after the last step
+  double rho_max = 0;           ///< largest fluid density after the last step, kg/m^3
   double last_dt = 0;           ///< the last step's dt, s (0 before the first)
   double pressure_interval = 0; ///< s the DFSPH frame pressure averages over (since advance_to)
   WorkCounters counters;

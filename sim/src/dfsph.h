@@ -49,6 +49,9 @@ inline constexpr double kLargestDensityErrorFactor = 10.0;
 // divergence-free solve (0.3 iterations a step on average) saves two passes a step (measured on
 // corner_dam_break_preview's first 0.5 s: 10.8 s against 12.1 s), but the 1 cm hydrostatic tank
 // then holds 9% of its peak kinetic energy after 1.5 s instead of settling below 5%.
+// The compression the drift may add beyond the constant-density solve's prediction, in
+// tolerances (prediction_step_limit): the same as the largest compression the solve leaves.
+inline constexpr double kDensityStepErrorFactor = kLargestDensityErrorFactor;
 inline constexpr double kDensityWarmStart = 0.5;
 inline constexpr double kDivergenceWarmStart = 0.5;
 // The divergence-free solve leaves alone particles with fewer neighbours than this fraction of a
@@ -58,8 +61,10 @@ inline constexpr double kDivergenceNeighbourFraction = 0.6;
 
 template <typename Real> class DfsphSolver final : public PressureSolver<Real> {
   // solver_state columns: 0 the density solve's kappa, 1 the divergence solve's, 2 the sum of
-  // dt (kappa + kappa^v) over the interval the frames' pressure averages.
+  // dt (kappa + kappa^v) over the interval the frames' pressure averages, 3 the density the
+  // constant-density solve predicted for the drift, rho*_i - rho0 (0 for an emitted particle).
   static constexpr std::size_t kImpulse = 2;
+  static constexpr std::size_t kPredicted = 3;
 
 public:
   explicit DfsphSolver(const Scene& scene)
@@ -76,7 +81,7 @@ public:
   double signal_speed() const override { return 0.0; }
   double viscosity_sound_speed() const override { return viscosity_sound_speed_; }
   bool pressure_in_force_pass() const override { return false; }
-  std::size_t state_columns() const override { return 3; }
+  std::size_t state_columns() const override { return 4; }
   const SolveReport& last_solve() const override { return report_; }
   std::size_t bytes() const override { return lists_.bytes() + gradients_.bytes(); }
 
@@ -100,7 +105,10 @@ public:
       listed_density_pass<Real, std::decay_t<decltype(kernels)>, decltype(walls)::value>(
           core, lists_, kernels, gradients_);
     });
+    step_limit_ = prediction_step_limit(core);
   }
+
+  double step_limit() const override { return step_limit_; }
 
   void refresh(SolverCore<Real>& core) override {
     factors(core);
@@ -115,6 +123,7 @@ public:
 
   void advance(SolverCore<Real>& core, double dt) override {
     report_ = SolveReport{};
+    if (core.last_dt > 0 && dt > core.last_dt) limit_warm_starts(core, core.last_dt / dt);
     kick(core, Real(dt));
     density_solve(core, dt);
     drift(core, Real(dt));
@@ -143,29 +152,25 @@ private:
     });
   }
 
-  // Starts a solve from `fraction` of the previous step's kappa (`state`): applies it and keeps
-  // it as the new total (no warm start at 0: the totals start from 0 and no pass is run). Kappa,
-  // not kappa dt^2, is what carries over: the pressure that holds a column up does not change
-  // with the step. Not gated by the particle's predicted compression as SPlisHSPlasH's is:
-  // measured, the gate (a rate pass per solve) changed nothing in the hard cases' impacts (a
-  // block thrown at a wall at 20 m/s: 80.7 m/s fastest particle with it, 80.8 without) and left
-  // the 1 cm hydrostatic tank at 13% of its peak kinetic energy instead of 4%.
-  void warm_start(SolverCore<Real>& core, std::size_t state, double dt, double fraction) {
+  // A warm start carries a pressure: right for a standing load at a steady step, but after a
+  // step shorter than this one (an impact's, a frame's landing step) the same kappa over the
+  // longer dt is a larger impulse than the one that stopped the flow, and no Jacobi step takes
+  // it back. Measured: a lone particle stopped in a corner at dt = 1.9e-4 s was shot out at
+  // 58 m/s (it came in at 24) by the warm start over the next step's 1.4e-3 s. So before a
+  // longer step both solves' kappa is scaled by last_dt / dt (`ratio`): at most the impulse of
+  // the step before.
+  void limit_warm_starts(SolverCore<Real>& core, double ratio) {
     FluidParticles<Real>& f = core.fluid;
-    Column<Real>& total = f.solver_state[state];
-    if (fraction == 0) {
-      std::fill(total.data(), total.data() + f.n, Real(0));
-      return;
-    }
-    const Real w = Real(fraction);
+    const Real w = Real(ratio);
+    Real* __restrict density_kappa = f.solver_state[0].data();
+    Real* __restrict divergence_kappa = f.solver_state[1].data();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, f.n, kGrain * 4),
                       [&](const tbb::blocked_range<std::size_t>& r) {
                         for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                          total[i] *= w;
-                          f.solve_scratch[i] = total[i] * f.inv_rho[i];
+                          density_kappa[i] *= w;
+                          divergence_kappa[i] *= w;
                         }
                       });
-    kick_pressure(core, dt, state, false);
   }
 
   // v -= dt grad(pressure of solve_scratch = kappa / rho); adds kappa to the total if `accumulate`.
@@ -175,7 +180,9 @@ private:
     with_walls_only(core, [&](auto walls) {
       pressure_kick_pass<Real, decltype(walls)::value>(
           core, lists_, gradients_, Real(dt), [&](std::size_t i) {
-            if (accumulate) total[i] += f.solve_scratch[i] * f.rho[i];
+            // Projected: the total stays >= 0 (the increment was clamped to -total; this
+            // catches its rounding).
+            if (accumulate) total[i] = std::max(total[i] + f.solve_scratch[i] * f.rho[i], Real(0));
           });
     });
   }
@@ -202,18 +209,54 @@ private:
     SolveError error;
     bool capped = false;
   };
+  // One particle's part in a solve, from its density's rate of change: the kappa increment of a
+  // full Jacobi step (signed: negative where the particle is predicted to expand) and its error
+  // (compression only).
+  struct Residual {
+    double kappa;
+    double error;
+  };
 
-  // The Jacobi iterations of both solves on the kappa of solver_state[state]: `rule` (a rate
-  // pass's rule) sets each particle's kappa / rho increment and returns its error; a velocity
-  // correction follows until `stop` is met.
+  // The projected Jacobi iterations of both solves on the kappa of solver_state[state] (the
+  // total over the step, kept >= 0): `rule(i, S, neighbours)` gives particle i's Residual. The
+  // first pass is the gate of the warm start (SPlisHSPlasH's): a particle predicted compressed
+  // before any pressure of this step starts from `fraction` of its last kappa, any other from 0.
+  // Ungated, and with increments only >= 0 as in the 2015 paper, a particle that had bounced off
+  // a wall was kicked again by the halves of its last pressure after it had left (measured: a
+  // spray particle at 24 m/s into a wall of the head-on hard case came back at 30 m/s), and no
+  // later iteration could take an overshoot back. Then Jacobi steps until `stop` is met: each
+  // particle's kappa moves by its residual's increment but not below 0, so where a warm start or
+  // a neighbour's push overshot, the pressure is given back (Bender & Koschier 2017 clamp the
+  // pressure, not the increment, in the same way: only compression is resisted).
   template <class Rule>
   Outcome iterate(SolverCore<Real>& core, double dt, std::size_t state, const StopRule& stop,
-                  Rule&& rule) {
+                  double fraction, Rule&& rule) {
+    FluidParticles<Real>& f = core.fluid;
+    Column<Real>& total = f.solver_state[state];
+    const Real w = Real(fraction);
     Outcome out;
+    out.error = rate_error(core, [&](std::size_t i, double S, int neighbours) {
+      const Residual r = rule(i, S, neighbours);
+      total[i] = r.error > 0 ? w * total[i] : Real(0);
+      f.solve_scratch[i] = total[i] * f.inv_rho[i];
+      return r.error;
+    });
+    auto met = [&] { return out.error.mean <= stop.mean && out.error.largest <= stop.largest; };
+    if (met()) {
+      // Converged before any pressure of this step: none is applied, none carries over.
+      std::fill(total.data(), total.data() + f.n, Real(0));
+      return out;
+    }
+    if (fraction > 0) kick_pressure(core, dt, state, false);
+    auto jacobi = [&](std::size_t i, double S, int neighbours) {
+      const Residual r = rule(i, S, neighbours);
+      const double increment = std::max(r.kappa, 0.0);
+      f.solve_scratch[i] = Real(increment * double(f.inv_rho[i]));
+      return r.error;
+    };
     for (;;) {
-      out.error = rate_error(core, rule);
-      const bool met = out.error.mean <= stop.mean && out.error.largest <= stop.largest;
-      if (met) break;
+      out.error = rate_error(core, jacobi);
+      if (met()) break;
       if (out.iterations >= std::uint64_t(stop.cap)) {
         out.capped = true;
         break;
@@ -231,16 +274,16 @@ private:
     FluidParticles<Real>& f = core.fluid;
     const double dt2 = dt * dt, rho0 = core.rho0;
     const double tolerance = settings_.density_tolerance;
+    Column<Real>& predicted = f.solver_state[kPredicted];
     auto rule = [&](std::size_t i, double S, int) {
-      const double compression = std::max(double(f.rho[i]) + dt * S - rho0, 0.0);
-      f.solve_scratch[i] = Real(compression * double(f.alpha[i]) / dt2 * double(f.inv_rho[i]));
-      return compression / rho0;
+      const double compression = double(f.rho[i]) + dt * S - rho0;
+      predicted[i] = Real(compression);
+      return Residual{compression * double(f.alpha[i]) / dt2, std::max(compression, 0.0) / rho0};
     };
-    warm_start(core, 0, dt, kDensityWarmStart);
     const Outcome o = iterate(
         core, dt, 0,
         {tolerance, kLargestDensityErrorFactor * tolerance, settings_.max_density_iterations},
-        rule);
+        kDensityWarmStart, rule);
     report_.density_iterations = o.iterations;
     report_.density_error = o.error.mean;
     report_.density_error_max = o.error.largest;
@@ -253,19 +296,49 @@ private:
     FluidParticles<Real>& f = core.fluid;
     const double rho0 = core.rho0;
     auto rule = [&](std::size_t i, double S, int neighbours) {
-      const double rate = neighbours < min_neighbours_ ? 0.0 : std::max(S, 0.0);
-      f.solve_scratch[i] = Real(rate * double(f.alpha[i]) / dt * double(f.inv_rho[i]));
-      return rate * dt / rho0;
+      const double rate = neighbours < min_neighbours_ ? 0.0 : S;
+      return Residual{rate * double(f.alpha[i]) / dt, std::max(rate, 0.0) * dt / rho0};
     };
-    warm_start(core, 1, dt, kDivergenceWarmStart);
     const Outcome o =
         iterate(core, dt, 1,
                 {settings_.divergence_tolerance, std::numeric_limits<double>::infinity(),
                  settings_.max_divergence_iterations},
-                rule);
+                kDivergenceWarmStart, rule);
     report_.divergence_iterations = o.iterations;
     report_.divergence_error = o.error.mean;
     report_.divergence_capped = o.capped;
+  }
+
+  // The step the density prediction allows next. The constant-density solve bounds the density
+  // it predicts, rho_i + dt S_i, linear in the drift; what the drift then adds on top of that
+  // grows as dt^2 (the second-order term of the positions' change in the summation). Where a
+  // fast sheet runs into a wall or a corner at the CFL step (0.4 h a step for the fastest
+  // particle), that excess reached 10% (measured: a block thrown into a wall at 20 m/s), which
+  // the next solve then removed in one step as a velocity of ~0.1 h / dt: particles shot out
+  // of the corner at over 4x the impact speed. So the next step is the one at which the largest
+  // excess of this step, scaled by (dt'/dt)^2, would be kDensityStepErrorFactor x the tolerance.
+  // Depends only on the state and last_dt, so a restored checkpoint gives the same step. Not
+  // with the Mueller set: its rate S_i takes the spiky gradient and its density poly6, so the
+  // prediction is off by a first-order term (measured in a 0.3 m dam break: the bound pinned the
+  // step at 7e-5 s instead of 3e-4 s, and the energy rose by 2.4% of what the fall released).
+  double prediction_step_limit(const SolverCore<Real>& core) const {
+    const double dt = core.last_dt;
+    if (dt <= 0 || core.scene.solver.kernel == KernelFamily::muller)
+      return std::numeric_limits<double>::infinity();
+    const FluidParticles<Real>& f = core.fluid;
+    const Column<Real>& predicted = f.solver_state[kPredicted];
+    const Real rho0 = Real(core.rho0);
+    const Real excess = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, f.n, kGrain * 4), Real(0),
+        [&](const tbb::blocked_range<std::size_t>& r, Real m) {
+          for (std::size_t i = r.begin(); i != r.end(); ++i)
+            m = std::max(m, f.rho[i] - rho0 - predicted[i]);
+          return m;
+        },
+        [](Real a, Real b) { return std::max(a, b); }); // a maximum: the same for any split
+    const double bound = kDensityStepErrorFactor * settings_.density_tolerance * core.rho0;
+    if (excess <= 0) return std::numeric_limits<double>::infinity();
+    return dt * std::sqrt(bound / double(excess));
   }
 
   void factors(SolverCore<Real>& core) {
@@ -301,6 +374,7 @@ private:
   SolverSettings settings_;
   double viscosity_sound_speed_;
   int min_neighbours_ = 0;
+  double step_limit_ = std::numeric_limits<double>::infinity();
   SolveReport report_;
   NeighbourLists lists_;
   PairGradients<Real> gradients_;

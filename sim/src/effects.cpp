@@ -40,6 +40,8 @@ const char* step_limit_name(StepLimit limit) {
     return "floor";
   case StepLimit::capillary:
     return "capillary";
+  case StepLimit::density:
+    return "density";
   case StepLimit::none:
     return "none";
   }

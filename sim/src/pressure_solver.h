@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 
 #include "core.h"
@@ -58,6 +59,8 @@ public:
   virtual const SolveReport& last_solve() const = 0;
   /// Memory the solver holds beside the particles' columns (DFSPH: its neighbour lists), bytes.
   virtual std::size_t bytes() const { return 0; }
+  /// The largest next step the method's own accuracy allows, s (infinity: no bound of its own).
+  virtual double step_limit() const { return std::numeric_limits<double>::infinity(); }
 };
 
 /// The pressure solver the scene asks for (pressure_solvers.h).

@@ -59,11 +59,17 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
       record.divergence_iterations_max = report.divergence_iterations_max;
       record.solver_density_error = report.solver_density_error_max;
       record.iteration_cap_hits = report.iteration_cap_hits;
+      record.peak_speed = report.peak_speed;
+      record.peak_density_error = report.peak_density_error;
       const auto most = std::max_element(report.limits.begin(), report.limits.end());
       record.dt_limit = step_limit_name(static_cast<StepLimit>(most - report.limits.begin()));
     }
     record.time = solver.time();
     record.stats = solver.stats();
+    if (f == 0) {
+      record.peak_speed = record.stats.max_speed;
+      record.peak_density_error = record.stats.density_error_max;
+    }
     record.wall_clamps = solver.counters().wall_clamps;
     record.removed = solver.counters().removed;
     record.emitted = solver.counters().emitted;

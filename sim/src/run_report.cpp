@@ -21,6 +21,8 @@ template <class Record, class Visit> void frame_record_fields(Record& r, Visit&&
   visit("density_error_max", r.stats.density_error_max);
   visit("density_ratio_min", r.stats.density_ratio_min);
   visit("max_speed", r.stats.max_speed);
+  visit("peak_speed", r.peak_speed);
+  visit("peak_density_error", r.peak_density_error);
   visit("kinetic_energy", r.stats.kinetic_energy);
   visit("potential_energy", r.stats.potential_energy);
   visit("momentum", r.stats.momentum);

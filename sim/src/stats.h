@@ -77,7 +77,7 @@ template <typename Real> StateStats state_stats(const SolverCore<Real>& core) {
 
 /// Largest |v|^2 and |a|^2, and whether any value is not finite.
 struct Extremes {
-  double v2max = 0, a2max = 0;
+  double v2max = 0, a2max = 0, rho_max = 0;
   bool bad = false;
 };
 
@@ -86,22 +86,25 @@ template <typename Real> Extremes reduce_extremes(const SolverCore<Real>& core) 
   return tbb::parallel_deterministic_reduce(
       tbb::blocked_range<std::size_t>(0, f.n, kReduceGrain), Extremes{},
       [&](const tbb::blocked_range<std::size_t>& r, Extremes e) {
-        Real v2 = 0, a2 = 0, sum = 0;
+        Real v2 = 0, a2 = 0, rho = 0, sum = 0;
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
           v2 = std::max(v2, f.vx[i] * f.vx[i] + f.vy[i] * f.vy[i] + f.vz[i] * f.vz[i]);
           a2 = std::max(a2, f.ax[i] * f.ax[i] + f.ay[i] * f.ay[i] + f.az[i] * f.az[i]);
+          rho = std::max(rho, f.rho[i]);
           // Any NaN or infinity makes the sum non-finite.
           sum += (f.x[i] + f.y[i] + f.z[i]) * Real(0) + f.rho[i] * Real(0) + f.pterm[i] * Real(0) +
                  (f.ax[i] + f.ay[i] + f.az[i] + f.vx[i] + f.vy[i] + f.vz[i]) * Real(0);
         }
         e.v2max = std::max(e.v2max, double(v2));
         e.a2max = std::max(e.a2max, double(a2));
+        e.rho_max = std::max(e.rho_max, double(rho));
         e.bad = e.bad || !std::isfinite(sum);
         return e;
       },
       [](Extremes a, const Extremes& b) {
         a.v2max = std::max(a.v2max, b.v2max);
         a.a2max = std::max(a.a2max, b.a2max);
+        a.rho_max = std::max(a.rho_max, b.rho_max);
         a.bad = a.bad || b.bad;
         return a;
       });
@@ -111,6 +114,7 @@ template <typename Real> Extremes reduce_extremes(const SolverCore<Real>& core) 
 template <typename Real> void take_extremes(SolverCore<Real>& core, const Extremes& e) {
   core.v2max = e.v2max;
   core.a2max = e.a2max;
+  core.rho_max = e.rho_max;
 }
 
 /// Throws RunError naming the step, the particle with the smallest id that has a non-finite

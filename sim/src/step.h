@@ -38,6 +38,7 @@ template <typename Real> double choose_dt(const SolverCore<Real>& core, StepLimi
   in.viscosity_sound_speed = core.viscosity_sound_speed;
   in.max_speed = std::max(std::sqrt(core.v2max), core.emitter_speed);
   in.sigma = core.sigma;
+  in.solver_limit = core.pressure->step_limit();
   return choose_dt(in, std::sqrt(core.a2max), limit);
 }
 
@@ -132,6 +133,8 @@ template <typename Real> AdvanceReport advance_to(SolverCore<Real>& core, double
     ++report.limits[static_cast<std::size_t>(limit)];
     report.dt_min = std::min(report.dt_min, dt);
     report.dt_max = std::max(report.dt_max, dt);
+    report.peak_speed = std::max(report.peak_speed, std::sqrt(core.v2max));
+    report.peak_density_error = std::max(report.peak_density_error, core.rho_max / core.rho0 - 1);
   }
   if (report.steps == 0) report.dt_min = 0;
   return report;

@@ -24,6 +24,7 @@ double choose_dt(const StepInputs& in, double max_acceleration, StepLimit& limit
   // Force criterion: dt <= 0.25 sqrt(h / a_max).
   if (max_acceleration > 0)
     consider(t.force_factor * std::sqrt(in.h / max_acceleration), StepLimit::force);
+  consider(in.solver_limit, StepLimit::density);
   using Terms = PairTerms<double, CubicSplineSet<double>, PressureForm::density_weighted>;
   for (const EffectInfo& row : kEffectTable)
     if (row.step_limit != StepLimit::none && in.scene.effects.has(row.effect))

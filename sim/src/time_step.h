@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 #include "tait/sim/scene.h"
 
@@ -21,6 +22,8 @@ struct StepInputs {
   double viscosity_sound_speed = 0; ///< the artificial viscosity's sound speed, m/s
   double max_speed = 0;             ///< fastest particle or nozzle, m/s
   double sigma = 0;                 ///< surface tension, N/m
+  /// the pressure solver's own bound (DFSPH's on its density prediction), s
+  double solver_limit = std::numeric_limits<double>::infinity();
 };
 
 /// The step the criteria allow for a state whose largest acceleration is max_acceleration

@@ -23,6 +23,8 @@ struct Figures {
   std::uint64_t dt_floor_hits = 0, steps = 0, wall_clamps = 0;
   std::size_t escaped_max = 0, particles = 0;
   double ke_first_half_max = 0, ke_end = 0, max_speed = 0;
+  double peak_speed = 0;         ///< m/s, after any step (max_speed: at the frames)
+  double peak_density_error = 0; ///< max(rho/rho0 - 1) after any step
   RunResult result;
 };
 
@@ -68,6 +70,8 @@ inline Figures run(const std::string& solver, const std::string& case_name,
     f.steps += r.steps;
     f.escaped_max = std::max(f.escaped_max, r.stats.escaped);
     f.max_speed = std::max(f.max_speed, r.stats.max_speed);
+    f.peak_speed = std::max(f.peak_speed, r.peak_speed);
+    f.peak_density_error = std::max(f.peak_density_error, r.peak_density_error);
     if (2 * i < frames.size())
       f.ke_first_half_max = std::max(f.ke_first_half_max, r.stats.kinetic_energy);
   }
@@ -75,11 +79,13 @@ inline Figures run(const std::string& solver, const std::string& case_name,
   f.wall_clamps = f.result.counters.wall_clamps;
   std::printf("[ hard case ] %s: %zu particles, %llu steps, largest density error %.2f%%, "
               "smallest rho/rho0 %.3f, smallest dt %.3g s (floor hits %llu), max speed %.2f m/s, "
-              "escaped %zu, wall clamps %llu, KE end/first-half peak %.3g\n",
+              "escaped %zu, wall clamps %llu, KE end/first-half peak %.3g; between frames: "
+              "fastest %.2f m/s, largest density error %.2f%%\n",
               name.c_str(), f.particles, (unsigned long long)f.steps, 100 * f.density_error_max,
               f.density_ratio_min, f.dt_min, (unsigned long long)f.dt_floor_hits, f.max_speed,
               f.escaped_max, (unsigned long long)f.wall_clamps,
-              f.ke_first_half_max > 0 ? f.ke_end / f.ke_first_half_max : 0.0);
+              f.ke_first_half_max > 0 ? f.ke_end / f.ke_first_half_max : 0.0, f.peak_speed,
+              100 * f.peak_density_error);
   return f;
 }
 
@@ -89,6 +95,20 @@ inline void expect_stable(const Figures& f, bool walls = true) {
   EXPECT_LE(double(f.dt_floor_hits), kFloorShareAllowed * double(f.steps));
   if (walls) {
     EXPECT_EQ(f.escaped_max, 0u);
+  }
+}
+
+// The violent-impact bound of issue 15: no particle, after any step, faster than 3 x (the
+// fastest initial speed + the free-fall speed over the tank's height). Printed for every impact
+// case; asserted where `asserted` (the cases it holds for: the others are open in the issue,
+// whose note gives the figures).
+inline void check_impact(const Figures& f, double initial_speed, double tank_height,
+                         bool asserted) {
+  const double bound = 3.0 * (initial_speed + std::sqrt(2.0 * 9.81 * tank_height));
+  std::printf("[ impact ] fastest particle %.2f m/s against the bound %.2f m/s (%.2fx)%s\n",
+              f.peak_speed, bound, f.peak_speed / bound, asserted ? "" : ", not asserted");
+  if (asserted) {
+    EXPECT_LE(f.peak_speed, bound);
   }
 }
 

@@ -15,7 +15,10 @@ namespace tait::sim::hard {
 namespace {
 
 /// Every case with each pressure solver (kSolvers).
-class HardCases : public ::testing::TestWithParam<const char*> {};
+class HardCases : public ::testing::TestWithParam<const char*> {
+protected:
+  static bool is_dfsph() { return std::string(GetParam()) == "dfsph"; }
+};
 INSTANTIATE_TEST_SUITE_P(Solvers, HardCases, ::testing::ValuesIn(kSolvers));
 
 TEST_P(HardCases, BlocksCollidingHeadOnAtFiveMetresPerSecond) {
@@ -29,6 +32,9 @@ TEST_P(HardCases, BlocksCollidingHeadOnAtFiveMetresPerSecond) {
                            "density_error": 0.01})",
                               0.3));
   expect_stable(f);
+  // Held by DFSPH (19.3 m/s measured, 24.2 before its warm start was gated); WCSPH peaks at
+  // 24.4 m/s between frames, 4% above the bound.
+  check_impact(f, 5.0, 0.4, is_dfsph());
 }
 
 TEST_P(HardCases, BlockThrownIntoAWallAtTwentyMetresPerSecond) {
@@ -40,6 +46,63 @@ TEST_P(HardCases, BlockThrownIntoAWallAtTwentyMetresPerSecond) {
                              "density_error": 0.01})",
                               0.15, 40));
   expect_stable(f);
+  // Not held by either solver (measured 83 m/s with DFSPH, 123 with WCSPH, against 69.4): the
+  // sheet the impact spreads along the wall runs at 2.5-2.8x the impact speed into the tank's
+  // edges, and DFSPH's fastest particle stays at 67-78 m/s whatever the step (CFL 0.4 to 0.05).
+  check_impact(f, 20.0, 0.5, false);
+  if (is_dfsph()) {
+    // What the drift adds to the constant-density solve's prediction is bounded by the step
+    // (prediction_step_limit): 10.3% between frames without that bound, 2.2% with it.
+    EXPECT_LT(f.peak_density_error, 0.03);
+  }
+}
+
+TEST_P(HardCases, BlockThrownIntoACornerAtThirtyMetresPerSecond) {
+  // The issue's case: a block thrown at 30 m/s into a corner of a closed tank (towards the
+  // corner where the floor meets two walls), default material, water's viscosity.
+  const Figures f = run(GetParam(), "into_corner",
+                        scene(R"({"min": [0, 0, 0], "max": [0.8, 0.5, 0.4]})", 0.02,
+                              R"([{"box": {"min": [0.3, 0.1, 0.1], "max": [0.5, 0.3, 0.3]},
+                              "velocity": [17.32, -17.32, 17.32]}])",
+                              R"({"rest_density": 1000, "viscosity": 0.001})", 0.1, 50));
+  expect_stable(f);
+  check_impact(f, 30.0, 0.5, false);
+}
+
+TEST_P(HardCases, ALoneParticleLeavesAWallNoFasterThanItCame) {
+  // A rigid wall does no work: a particle alone (no fluid neighbours, so its density is its own
+  // kernel's and the walls') thrown at 24 m/s at a wall, at an edge and at a corner of the tank
+  // must come back no faster (within 1% for the integration). Before DFSPH's warm starts were
+  // gated and held to the last step's impulse, it came back at 30 m/s from a wall and at
+  // 136 m/s from an edge (measured).
+  const std::string json =
+      for_solver(scene(R"({"min": [0, 0, 0], "max": [1, 1, 1]})", 0.02,
+                       R"([{"box": {"min": [0.4, 0.4, 0.4], "max": [0.41, 0.41, 0.41]}}])",
+                       R"({"rest_density": 1000, "max_speed": 25, "density_error": 0.01})", 0.1, 20,
+                       R"(["pressure", "walls"])", R"(, "gravity": [0, 0, 0])"),
+                 GetParam());
+  const Scene s = parse_scene(json, "alone.json");
+  const double speed = 24.0;
+  const Vec3 directions[] = {
+      {1, 0, 0}, {0.94, 0.342, 0}, {0.7071, 0.7071, 0}, {0.5774, 0.5774, 0.5774}};
+  for (const Vec3& d : directions) {
+    Solver solver(s);
+    ASSERT_EQ(solver.fluid_count(), 1u);
+    solver.set_particles({{0.5, 0.5, 0.5}}, {{speed * d[0], speed * d[1], speed * d[2]}});
+    // Time to reach the walls (0.5 m away along each axis it moves on) and leave them.
+    double nearest = 1.0; // closest approach to the x = 1 wall, m
+    for (int k = 1; k <= 50; ++k) {
+      solver.advance_to(0.001 * k);
+      nearest = std::min(nearest, 1.0 - solver.positions()[0][0]);
+    }
+    const Vec3 v = solver.velocities()[0];
+    const double out = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    std::printf("[ hard case ] alone into a wall (%s), direction (%.2f %.2f %.2f): in %.2f m/s, "
+                "out %.2f m/s\n",
+                GetParam(), d[0], d[1], d[2], speed, out);
+    EXPECT_LE(out, 1.01 * speed) << d[0] << " " << d[1] << " " << d[2];
+    EXPECT_LT(nearest, 0.05) << "it reached the wall";
+  }
 }
 
 TEST_P(HardCases, DropFromThreeMetresIntoAShallowPool) {

@@ -37,9 +37,9 @@ enum class EffectPairs {
 
 /// What limited the time step (run.json dt_limit). cfl, force, dt_max, frame and floor hold for
 /// every scene; an effect may add a limit of its own (kEffectTable's step_limit).
-enum class StepLimit { cfl, force, viscous, dt_max, frame, floor, capillary, none };
+enum class StepLimit { cfl, force, viscous, dt_max, frame, floor, capillary, density, none };
 /// Number of StepLimit reasons a step can have (none excluded).
-inline constexpr std::size_t kStepLimitCount = 7;
+inline constexpr std::size_t kStepLimitCount = 8;
 /// Name of a StepLimit ("cfl", "force", ...).
 const char* step_limit_name(StepLimit limit);
 

@@ -28,6 +28,9 @@ struct FrameRecord {
   std::uint64_t emitted = 0;       ///< cumulative: added by the emitters
   std::uint64_t dt_floor_hits = 0; ///< in this frame
   std::string dt_limit;            ///< what limited most of this frame's steps
+  /// The largest speed (m/s) and max(rho/rho0 - 1) of any particle after any step of this
+  /// frame (stats holds the frame's own state; frame 0: its state).
+  double peak_speed = 0, peak_density_error = 0;
   /// DFSPH's solves in this frame's steps (0 with WCSPH): velocity corrections per step, mean
   /// and most, of the constant-density and the divergence-free solve; the largest mean predicted
   /// compression a density solve ended with; the solves that stopped at their iteration cap.

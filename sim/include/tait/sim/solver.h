@@ -50,6 +50,9 @@ struct AdvanceReport {
   /// The largest mean predicted compression a constant-density solve ended with (a fraction).
   double solver_density_error_max = 0;
   std::uint64_t iteration_cap_hits = 0; ///< solves that stopped at their cap above tolerance
+  /// The largest speed (m/s) and max(rho/rho0 - 1) of any fluid particle after any of these
+  /// steps: an impact's peaks fall between frames.
+  double peak_speed = 0, peak_density_error = 0;
 };
 
 /// Diagnostics of the current state (all sums in double).

@@ -16,7 +16,8 @@ std::uint64_t checkpoint_layout_digest() {
       layout.text += name + (name == "id" ? ":i32;" : ":real;");
     // The pressure solver's state columns hold what its step needs: a change of what they mean
     // renames the format too.
-    layout.text += "solver_state{dfsph:kappa_density,kappa_divergence,pressure_impulse}";
+    layout.text +=
+        "solver_state{dfsph:kappa_density,kappa_divergence,pressure_impulse,predicted_density}";
     layout.text += "}";
     return fnv1a64(layout.text);
   }();

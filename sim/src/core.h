@@ -161,10 +161,11 @@ template <typename Real> struct SolverCore {
 
   double time = 0; ///< s
   std::uint64_t steps = 0;
-  double v2max = 0, a2max = 0;  ///< largest |v|^2 and |a|^2 after the last step
-  double rho_max = 0;           ///< largest fluid density after the last step, kg/m^3
-  double last_dt = 0;           ///< the last step's dt, s (0 before the first)
-  double pressure_interval = 0; ///< s the DFSPH frame pressure averages over (since advance_to)
+  double v2max = 0, a2max = 0;     ///< largest |v|^2 and |a|^2 after the last step
+  double rho_max = 0;              ///< largest fluid density after the last step, kg/m^3
+  bool compression_warned = false; ///< warn_compression has warned in this process
+  double last_dt = 0;              ///< the last step's dt, s (0 before the first)
+  double pressure_interval = 0;    ///< s the DFSPH frame pressure averages over (since advance_to)
   WorkCounters counters;
   std::vector<std::string> setup_warnings;
   std::function<void(const std::string&)> warning;

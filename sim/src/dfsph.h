@@ -12,10 +12,12 @@
 // Both solves are Jacobi iterations on kappa_i (2017 eqs. 10-12): kappa_i = (rho*_i - rho0)
 // alpha_i / dt^2 and kappa^v_i = (D rho_i / Dt) alpha_i / dt from the predicted compression
 // (only compression is corrected: a particle short of neighbours at the free surface is not
-// pulled back), each warm-started with half the previous step's kappa (as SPlisHSPlasH does),
-// and each stops on the mean
-// error over the fluid (and, for the density, the largest), deterministic reductions, so the
-// iteration counts and the results are the same for any thread count.
+// pulled back), each warm-started with half the previous step's kappa where the particle is
+// predicted compressed (as SPlisHSPlasH does), never as a larger impulse than the step before's,
+// and each stops on the mean error over the fluid (and, for the density, the largest),
+// deterministic reductions, so the iteration counts and the results are the same for any
+// thread count. The next step is bounded by what this step's drift added to the predicted
+// density (prediction_step_limit).
 #pragma once
 
 #include <algorithm>
@@ -50,8 +52,12 @@ inline constexpr double kLargestDensityErrorFactor = 10.0;
 // corner_dam_break_preview's first 0.5 s: 10.8 s against 12.1 s), but the 1 cm hydrostatic tank
 // then holds 9% of its peak kinetic energy after 1.5 s instead of settling below 5%.
 // The compression the drift may add beyond the constant-density solve's prediction, in
-// tolerances (prediction_step_limit): the same as the largest compression the solve leaves.
-inline constexpr double kDensityStepErrorFactor = kLargestDensityErrorFactor;
+// tolerances (prediction_step_limit): twice the largest compression the solve leaves, 2% at the
+// default. Measured: a block thrown into a wall at 20 m/s is compressed by 10.3% between frames
+// without the bound, 3.9-4.6% with it and 2.3% at 1%; but at 1% the bound holds most of a sloshing
+// tank's steps (corner_dam_break_preview over 4 s: 2,830 steps against 1,965 without it), at 2%
+// it costs 3% (2,030 steps) and keeps every frame's largest error below 3% (2.7%).
+inline constexpr double kDensityStepErrorFactor = 2 * kLargestDensityErrorFactor;
 inline constexpr double kDensityWarmStart = 0.5;
 inline constexpr double kDivergenceWarmStart = 0.5;
 // The divergence-free solve leaves alone particles with fewer neighbours than this fraction of a

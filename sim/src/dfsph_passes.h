@@ -28,7 +28,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include "core.h"
-#include "lane_loop.h"
+#include "effects/term.h"
 #include "neighbour_lists.h"
 
 namespace tait::sim {
@@ -45,14 +45,11 @@ template <typename Real> struct DfsphView {
   const Real* __restrict x;
   const Real* __restrict y;
   const Real* __restrict z;
-  const Real* __restrict bx;
-  const Real* __restrict by;
-  const Real* __restrict bz;
-  const Real* __restrict psi;
+  BoundaryView<Real> walls; ///< the boundary particles, as the force pass sees them
   explicit DfsphView(const SolverCore<Real>& core)
-      : x(core.fluid.x.data()), y(core.fluid.y.data()), z(core.fluid.z.data()),
-        bx(core.boundary.x.data()), by(core.boundary.y.data()), bz(core.boundary.z.data()),
-        psi(core.boundary.psi.data()) {}
+      : x(core.fluid.x.data()), y(core.fluid.y.data()),
+        z(core.fluid.z.data()), walls{core.boundary.x.data(), core.boundary.y.data(),
+                                      core.boundary.z.data(), core.boundary.psi.data()} {}
 
   /// fluid(l, lane) over particle i's listed fluid neighbours, then, with walls, wall(l, lane)
   /// over its boundary neighbours, in kListChains sums (neighbour_lists.h); with `gradients`, each
@@ -69,9 +66,10 @@ template <typename Real> struct DfsphView {
     if constexpr (kWalls) {
       const NeighbourList::Range wr = lists.walls.of(i);
       if (gradients)
-        for_each_listed_lane(wr, gradients->walls.of(wr), xi, yi, zi, bx, by, bz, wall);
+        for_each_listed_lane(wr, gradients->walls.of(wr), xi, yi, zi, walls.x, walls.y, walls.z,
+                             wall);
       else
-        for_each_listed_lane(wr, nullptr, xi, yi, zi, bx, by, bz, wall);
+        for_each_listed_lane(wr, nullptr, xi, yi, zi, walls.x, walls.y, walls.z, wall);
     }
   }
 };
@@ -90,7 +88,7 @@ void listed_density_pass(SolverCore<Real>& core, const NeighbourLists& lists, co
                       const DfsphView<Real> d(core);
                       const K kern = kernels;
                       for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                        LaneSums<Real> s, w;
+                        ChainSums<Real> s, w;
                         Real* __restrict gf = gradients.fluid.of(lists.fluid.of(i));
                         Real* __restrict gw =
                             kWalls ? gradients.walls.of(lists.walls.of(i)) : nullptr;
@@ -101,7 +99,7 @@ void listed_density_pass(SolverCore<Real>& core, const NeighbourLists& lists, co
                               gf[p.k] = kern.gradient_factor(p.r2, p.r);
                             },
                             [&](int l, ListedLane<Real> p) {
-                              const Real psi = d.psi[p.j];
+                              const Real psi = d.walls.psi[p.j];
                               w.lane[l] += psi * kern.density(p.r2, p.r);
                               gw[p.k] = psi * kern.gradient_factor(p.r2, p.r);
                             });
@@ -124,8 +122,8 @@ void factor_pass(SolverCore<Real>& core, const NeighbourLists& lists,
         const DfsphView<Real> d(core);
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
           const Real xi = d.x[i], yi = d.y[i], zi = d.z[i];
-          LaneSums3<Real> s, w;
-          LaneSums<Real> squares;
+          ChainSums3<Real> s, w;
+          ChainSums<Real> squares;
           d.template lanes<kWalls>(
               lists, &gradients, i, xi, yi, zi,
               [&](int l, ListedLane<Real> p) {
@@ -172,7 +170,7 @@ SolveError density_rate_pass(SolverCore<Real>& core, const NeighbourLists& lists
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
           const Real xi = d.x[i], yi = d.y[i], zi = d.z[i];
           const Real vxi = VX[i], vyi = VY[i], vzi = VZ[i];
-          LaneSums<Real> rate, wall;
+          ChainSums<Real> rate, wall;
           d.template lanes<kWalls>(
               lists, &gradients, i, xi, yi, zi,
               [&](int l, ListedLane<Real> p) {
@@ -214,7 +212,7 @@ void pressure_kick_pass(SolverCore<Real>& core, const NeighbourLists& lists,
                       const Real* __restrict KAPPA = f.solve_scratch.data();
                       for (std::size_t i = r.begin(); i != r.end(); ++i) {
                         const Real xi = d.x[i], yi = d.y[i], zi = d.z[i], ki = KAPPA[i];
-                        LaneSums3<Real> s, w;
+                        ChainSums3<Real> s, w;
                         d.template lanes<kWalls>(
                             lists, &gradients, i, xi, yi, zi,
                             [&](int l, ListedLane<Real> p) {

@@ -250,6 +250,18 @@ template <typename T> struct PairWeights {
 /// thread: 2.95 ns per pair with omp simd gathers, 1.23 ns scalar with 4 chains, 1.88 ns with
 /// one chain, whose additions wait on each other).
 inline constexpr int kListChains = 4;
+/// The kListChains partial sums of a listed loop (one per chain), and their total.
+template <typename Real> struct ChainSums {
+  Real lane[kListChains] = {};
+  Real sum() const {
+    Real s = 0;
+    for (int l = 0; l < kListChains; ++l)
+      s += lane[l];
+    return s;
+  }
+};
+/// Three ChainSums: the partial sums of a vector quantity.
+template <typename Real> struct ChainSums3 { ChainSums<Real> x, y, z; };
 
 namespace detail {
 

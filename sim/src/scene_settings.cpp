@@ -20,8 +20,8 @@ constexpr double kFluidBytesFloat = 210;
 constexpr double kFluidBytesDouble = 270;
 // DFSPH's neighbour lists and stored gradient factors on top (neighbour_lists.h, dfsph_passes.h:
 // 2 bytes of index and one Real of gradient per listed pair, ~32 pairs per particle, plus the
-// factor, the solve's scratch and its three state columns), measured at 130k particles in
-// run.json's memory_bytes: 324 against WCSPH's 106 B per particle in float, 526 against 167 in
+// factor, the solve's scratch and its four state columns), measured at 130k particles in
+// run.json's memory_bytes: 328 against WCSPH's 106 B per particle in float, 535 against 167 in
 // double; rounded up.
 constexpr double kDfsphExtraBytesFloat = 230;
 constexpr double kDfsphExtraBytesDouble = 370;

@@ -95,6 +95,34 @@ template <typename Real> void count_solves(const SolverCore<Real>& core, Advance
   report.iteration_cap_hits += std::uint64_t(capped);
 }
 
+// A WCSPH fluid compressed this many times beyond the compression its speed of sound was chosen
+// for, (max_speed / c_s)^2, is warned about: the flow has outrun material.max_speed (the sheets
+// an impact spreads along a wall run at 2.5-3x the impact speed), and the stored compression
+// comes back as particles shot out (measured: a block thrown into a wall at 20 m/s compressed
+// to 31% with eta = 1%, its fastest particle at 123 m/s). 20, not less: an ordinary dam break's
+// splash into a wall peaks at 12-14% for a step with eta = 1% (measured: the 2-D column, and
+// corner_dam_break_preview over its 4 s), and a warning there would be noise.
+inline constexpr double kCompressionWarningFactor = 20.0;
+
+/// Warns once per process when WCSPH compressed a particle by more than kCompressionWarningFactor
+/// times its design compression.
+template <typename Real> void warn_compression(SolverCore<Real>& core) {
+  const double c = core.signal_speed, v = core.scene.material.max_speed;
+  if (core.compression_warned || !core.warning || c <= 0 || v <= 0) return;
+  const double design = (v / c) * (v / c), compression = core.rho_max / core.rho0 - 1;
+  if (compression <= kCompressionWarningFactor * design) return;
+  core.compression_warned = true;
+  std::ostringstream msg;
+  msg << "step " << core.steps << " (t = " << core.time << " s): a particle was compressed by "
+      << 100 * compression << "%, " << compression / design
+      << " times the compression the speed of sound (" << c
+      << " m/s) was chosen for at material.max_speed = " << v << " m/s; the flow reached "
+      << std::sqrt(core.v2max)
+      << " m/s. Raise material.max_speed or use solver.pressure_solver \"dfsph\" (not warned "
+         "again in this run)";
+  core.warning(msg.str());
+}
+
 /// Advances exactly to `target` (s): adaptive steps, the last one landing on it.
 template <typename Real> AdvanceReport advance_to(SolverCore<Real>& core, double target) {
   AdvanceReport report;
@@ -128,6 +156,7 @@ template <typename Real> AdvanceReport advance_to(SolverCore<Real>& core, double
     }
     do_step(core, dt);
     core.time = land ? target : core.time + dt;
+    warn_compression(core);
     ++report.steps;
     count_solves(core, report);
     ++report.limits[static_cast<std::size_t>(limit)];

@@ -32,8 +32,8 @@ TEST_P(HardCases, BlocksCollidingHeadOnAtFiveMetresPerSecond) {
                            "density_error": 0.01})",
                               0.3));
   expect_stable(f);
-  // Held by DFSPH (19.3 m/s measured, 24.2 before its warm start was gated); WCSPH peaks at
-  // 24.4 m/s between frames, 4% above the bound.
+  // Held by DFSPH (21.7 m/s measured, 30.8 before its warm start was gated); WCSPH peaks at
+  // 25.1 m/s between frames, 7% above the bound.
   check_impact(f, 5.0, 0.4, is_dfsph());
 }
 
@@ -46,14 +46,15 @@ TEST_P(HardCases, BlockThrownIntoAWallAtTwentyMetresPerSecond) {
                              "density_error": 0.01})",
                               0.15, 40));
   expect_stable(f);
-  // Not held by either solver (measured 83 m/s with DFSPH, 123 with WCSPH, against 69.4): the
+  // Not held by either solver (measured 84 m/s with DFSPH, 123 with WCSPH, against 69.4): the
   // sheet the impact spreads along the wall runs at 2.5-2.8x the impact speed into the tank's
   // edges, and DFSPH's fastest particle stays at 67-78 m/s whatever the step (CFL 0.4 to 0.05).
   check_impact(f, 20.0, 0.5, false);
   if (is_dfsph()) {
     // What the drift adds to the constant-density solve's prediction is bounded by the step
-    // (prediction_step_limit): 10.3% between frames without that bound, 2.2% with it.
-    EXPECT_LT(f.peak_density_error, 0.03);
+    // (prediction_step_limit, 2% at the default tolerance): 10.3% between frames without that
+    // bound, 4.6% with it (its 2% target plus the solve's 1% and a step's overshoot).
+    EXPECT_LT(f.peak_density_error, 0.05);
   }
 }
 
@@ -67,6 +68,35 @@ TEST_P(HardCases, BlockThrownIntoACornerAtThirtyMetresPerSecond) {
                               R"({"rest_density": 1000, "viscosity": 0.001})", 0.1, 50));
   expect_stable(f);
   check_impact(f, 30.0, 0.5, false);
+}
+
+TEST(HardCasesWcsph, WarnsOnceWhenTheFlowOutrunsItsSpeedOfSound) {
+  // The 20 m/s block into a wall with max_speed 25 m/s: its sheets reach 50 m/s and compress the
+  // fluid far beyond eta = 1% (31% measured). One warning names the step and the remedy; the
+  // column collapsing in the zero-viscosity case (same eta; 12% between frames as it hits the far
+  // wall) stays below 20 x eta and gets none.
+  auto warnings_of = [](const std::string& json, double until) {
+    Solver solver(parse_scene(json, "warn.json"));
+    std::vector<std::string> warnings;
+    solver.set_warning_handler([&](const std::string& w) { warnings.push_back(w); });
+    solver.advance_to(until);
+    return warnings;
+  };
+  const auto impact = warnings_of(
+      scene(R"({"min": [0, 0, 0], "max": [0.8, 0.5, 0.3]})", 0.02,
+            R"([{"box": {"min": [0.3, 0.0, 0.05], "max": [0.5, 0.2, 0.25]},
+                 "velocity": [20, 0, 0]}])",
+            R"({"rest_density": 1000, "viscosity": 0.01, "max_speed": 25, "density_error": 0.01})",
+            0.05),
+      0.05);
+  ASSERT_EQ(impact.size(), 1u);
+  EXPECT_NE(impact[0].find("compressed by"), std::string::npos) << impact[0];
+  EXPECT_NE(impact[0].find("material.max_speed"), std::string::npos) << impact[0];
+  const auto calm = warnings_of(scene(R"({"min": [0, 0, 0], "max": [0.6, 0.4, 0.3]})", 0.02,
+                                      R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.3, 0.3]}}])",
+                                      R"({"rest_density": 1000, "viscosity": 0.01})", 0.5),
+                                0.5);
+  EXPECT_TRUE(calm.empty()) << calm.front();
 }
 
 TEST_P(HardCases, ALoneParticleLeavesAWallNoFasterThanItCame) {

@@ -12,8 +12,9 @@
 // Both solves are Jacobi iterations on kappa_i (2017 eqs. 10-12): kappa_i = (rho*_i - rho0)
 // alpha_i / dt^2 and kappa^v_i = (D rho_i / Dt) alpha_i / dt from the predicted compression
 // (only compression is corrected: a particle short of neighbours at the free surface is not
-// pulled back), each warm-started with half the previous step's kappa where the particle is
-// predicted compressed (as SPlisHSPlasH does), never as a larger impulse than the step before's,
+// pulled back), each warm-started with half the previous step's kappa inside the fluid and, at
+// the surface, where the particle is predicted compressed (SPlisHSPlasH gates every particle so),
+// never as a larger impulse than the step before's,
 // and each stops on the mean error over the fluid (and, for the density, the largest),
 // deterministic reductions, so the iteration counts and the results are the same for any
 // thread count. The next step is bounded by what this step's drift added to the predicted
@@ -56,7 +57,8 @@ inline constexpr double kLargestDensityErrorFactor = 10.0;
 // default. Measured: a block thrown into a wall at 20 m/s is compressed by 10.3% between frames
 // without the bound, 3.9-4.6% with it and 2.3% at 1%; but at 1% the bound holds most of a sloshing
 // tank's steps (corner_dam_break_preview over 4 s: 2,830 steps against 1,965 without it), at 2%
-// it costs 3% (2,030 steps) and keeps every frame's largest error below 3% (2.7%).
+// it costs 3% (2,030 steps) and keeps every frame's largest error below 3% (2.7%); measured
+// while the warm-start gate still left interior particles out (commit a6386f4).
 inline constexpr double kDensityStepErrorFactor = 2 * kLargestDensityErrorFactor;
 inline constexpr double kDensityWarmStart = 0.5;
 inline constexpr double kDivergenceWarmStart = 0.5;
@@ -223,17 +225,18 @@ private:
     double error;
   };
 
-  // The projected Jacobi iterations of both solves on the kappa of solver_state[state] (the
-  // total over the step, kept >= 0): `rule(i, S, neighbours)` gives particle i's Residual. The
-  // first pass is the gate of the warm start (SPlisHSPlasH's): a particle predicted compressed
-  // before any pressure of this step starts from `fraction` of its last kappa, any other from 0.
-  // Ungated, and with increments only >= 0 as in the 2015 paper, a particle that had bounced off
-  // a wall was kicked again by the halves of its last pressure after it had left (measured: a
-  // spray particle at 24 m/s into a wall of the head-on hard case came back at 30 m/s), and no
-  // later iteration could take an overshoot back. Then Jacobi steps until `stop` is met: each
-  // particle's kappa moves by its residual's increment but not below 0, so where a warm start or
-  // a neighbour's push overshot, the pressure is given back (Bender & Koschier 2017 clamp the
-  // pressure, not the increment, in the same way: only compression is resisted).
+  // The Jacobi iterations of both solves on the kappa of solver_state[state] (the total over
+  // the step): `rule(i, S, neighbours)` gives particle i's Residual, whose increment is applied
+  // only where positive (only compression is resisted; letting increments go negative, to give
+  // an overshoot back, made the head-on hard case blow up). The first pass is the gate of the
+  // warm start: a particle inside the fluid (a full fluid neighbourhood, counted as the
+  // divergence solve counts it) or predicted compressed before any pressure of this step starts
+  // from `fraction` of its last kappa, any other from 0. Inside, the warm start is the standing
+  // load of the column above (gated there too, the 1 cm hydrostatic tank and the deep column
+  // kept 13-26% of their peak kinetic energy instead of settling); at the surface and in spray a
+  // pressure comes from an impact, which does not last: ungated, a particle that had bounced off
+  // a wall was kicked again by the halves of its last pressure after it had left (measured:
+  // 24 m/s in, 30 m/s out), and no later iteration takes an overshoot back.
   template <class Rule>
   Outcome iterate(SolverCore<Real>& core, double dt, std::size_t state, const StopRule& stop,
                   double fraction, Rule&& rule) {
@@ -243,16 +246,15 @@ private:
     Outcome out;
     out.error = rate_error(core, [&](std::size_t i, double S, int neighbours) {
       const Residual r = rule(i, S, neighbours);
-      total[i] = r.error > 0 ? w * total[i] : Real(0);
+      const bool inside = int(lists_.fluid.of(i).count) + 1 >= min_neighbours_;
+      total[i] = (r.error > 0 || inside) ? w * total[i] : Real(0);
       f.solve_scratch[i] = total[i] * f.inv_rho[i];
       return r.error;
     });
     auto met = [&] { return out.error.mean <= stop.mean && out.error.largest <= stop.largest; };
-    if (met()) {
-      // Converged before any pressure of this step: none is applied, none carries over.
-      std::fill(total.data(), total.data() + f.n, Real(0));
-      return out;
-    }
+    // Applied even where the gate's error is already within the tolerance: the warm start is
+    // what holds a resting column up (skipping it there, the 1 cm hydrostatic tank kept 23% of its
+    // peak kinetic energy instead of settling below 5%).
     if (fraction > 0) kick_pressure(core, dt, state, false);
     auto jacobi = [&](std::size_t i, double S, int neighbours) {
       const Residual r = rule(i, S, neighbours);

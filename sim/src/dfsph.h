@@ -47,11 +47,6 @@ namespace tait::sim {
 // steps is shot out when its pressure finally comes (measured in a 0.3 m dam break: 25 m/s
 // particles from a 4.6 m/s splash into the ceiling before this bound, none after).
 inline constexpr double kLargestDensityErrorFactor = 10.0;
-// Fraction of the previous step's pressure a solve starts from (SPlisHSPlasH's warm start: the
-// whole of it overshoots where the flow has changed since). Both solves take it: without it the
-// divergence-free solve (0.3 iterations a step on average) saves two passes a step (measured on
-// corner_dam_break_preview's first 0.5 s: 10.8 s against 12.1 s), but the 1 cm hydrostatic tank
-// then holds 9% of its peak kinetic energy after 1.5 s instead of settling below 5%.
 // The compression the drift may add beyond the constant-density solve's prediction, in
 // tolerances (prediction_step_limit): twice the largest compression the solve leaves, 2% at the
 // default. Measured: a block thrown into a wall at 20 m/s is compressed by 10.3% between frames
@@ -60,6 +55,11 @@ inline constexpr double kLargestDensityErrorFactor = 10.0;
 // it costs 3% (2,030 steps) and keeps every frame's largest error below 3% (2.7%); measured
 // while the warm-start gate still left interior particles out (commit a6386f4).
 inline constexpr double kDensityStepErrorFactor = 2 * kLargestDensityErrorFactor;
+// Fraction of the previous step's pressure a solve starts from (SPlisHSPlasH's warm start: the
+// whole of it overshoots where the flow has changed since). Both solves take it: without it the
+// divergence-free solve (0.3 iterations a step on average) saves two passes a step (measured on
+// corner_dam_break_preview's first 0.5 s: 10.8 s against 12.1 s), but the 1 cm hydrostatic tank
+// then holds 9% of its peak kinetic energy after 1.5 s instead of settling below 5%.
 inline constexpr double kDensityWarmStart = 0.5;
 inline constexpr double kDivergenceWarmStart = 0.5;
 // The divergence-free solve leaves alone particles with fewer neighbours than this fraction of a
@@ -188,9 +188,7 @@ private:
     with_walls_only(core, [&](auto walls) {
       pressure_kick_pass<Real, decltype(walls)::value>(
           core, lists_, gradients_, Real(dt), [&](std::size_t i) {
-            // Projected: the total stays >= 0 (the increment was clamped to -total; this
-            // catches its rounding).
-            if (accumulate) total[i] = std::max(total[i] + f.solve_scratch[i] * f.rho[i], Real(0));
+            if (accumulate) total[i] += f.solve_scratch[i] * f.rho[i];
           });
     });
   }
@@ -229,8 +227,9 @@ private:
   // the step): `rule(i, S, neighbours)` gives particle i's Residual, whose increment is applied
   // only where positive (only compression is resisted; letting increments go negative, to give
   // an overshoot back, made the head-on hard case blow up). The first pass is the gate of the
-  // warm start: a particle inside the fluid (a full fluid neighbourhood, counted as the
-  // divergence solve counts it) or predicted compressed before any pressure of this step starts
+  // warm start: a particle inside the fluid (at least min_neighbours_ with itself, counting fluid
+  // neighbours only: the walls around a spray particle do not make it interior) or predicted
+  // compressed before any pressure of this step starts
   // from `fraction` of its last kappa, any other from 0. Inside, the warm start is the standing
   // load of the column above (gated there too, the 1 cm hydrostatic tank and the deep column
   // kept 13-26% of their peak kinetic energy instead of settling); at the surface and in spray a

@@ -4,9 +4,6 @@
 // reconstruction sweeps (pipeline/study), one CSV per sweep into DIR, writes DIR/study.json (what
 // ran, wall seconds per sweep, date, machine, commit) and runs scripts/study/report.py, which
 // draws the plots and writes DIR/accuracy.md.
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -21,8 +18,6 @@
 #include "common.h"
 #include "study/study.h"
 #include "tait/errors.h"
-
-extern char** environ;
 
 namespace tait::cli {
 
@@ -93,47 +88,6 @@ std::string find_source_dir(const StudyOptions& options) {
     throw InputError("study: cannot find the source tree (its data/scenes and "
                      "data/reference); give --source-dir DIR or set TAIT_SOURCE_DIR");
   return found;
-}
-
-// Runs argv with stdin from /dev/null and stdout+stderr to `log` ("" = captured and returned in
-// `output`). Returns the exit status (-1 when it could not run or was killed).
-int run_program(const std::vector<std::string>& argv, const std::string& log, std::string* output) {
-  std::vector<char*> args;
-  for (const std::string& a : argv)
-    args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  int pipe_fds[2] = {-1, -1};
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  if (!log.empty()) {
-    posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  } else {
-    if (pipe(pipe_fds) != 0) {
-      posix_spawn_file_actions_destroy(&actions);
-      return -1;
-    }
-    posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], 1);
-    posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-    posix_spawn_file_actions_addclose(&actions, pipe_fds[0]);
-    posix_spawn_file_actions_addclose(&actions, pipe_fds[1]);
-  }
-  pid_t pid = -1;
-  const int spawned = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (pipe_fds[1] >= 0) close(pipe_fds[1]);
-  if (spawned == 0 && pipe_fds[0] >= 0 && output) {
-    char buffer[4096];
-    ssize_t n;
-    while ((n = read(pipe_fds[0], buffer, sizeof buffer)) > 0)
-      output->append(buffer, static_cast<std::size_t>(n));
-  }
-  if (pipe_fds[0] >= 0) close(pipe_fds[0]);
-  if (spawned != 0) return -1;
-  int status = 0;
-  if (waitpid(pid, &status, 0) < 0) return -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 std::string trim(std::string s) {

@@ -8,6 +8,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -40,6 +41,11 @@ int active_threads();
 /// Runs `body`, mapping exceptions to the exit-status rule: InputError -> 2, anything else -> 1,
 /// with the message as one line on stderr prefixed "tait: error: ".
 int run_guarded(const std::function<int()>& body);
+
+/// Runs argv (argv[0] a path, not searched on PATH) with stdin from /dev/null and stdout+stderr
+/// to the file `log` ("" = stdout captured into `output`, stderr discarded). Returns the exit
+/// status, -1 when it could not start or was killed.
+int run_program(const std::vector<std::string>& argv, const std::string& log, std::string* output);
 
 /// Writes a JSON document atomically, pretty-printed.
 void write_json_atomically(const std::string& path, const nlohmann::json& document);
@@ -91,5 +97,6 @@ Command add_simulate_command(CLI::App& root);
 Command add_reconstruct_command(CLI::App& root);
 Command add_run_command(CLI::App& root);
 Command add_compare_command(CLI::App& root);
+Command add_blender_command(CLI::App& root);
 
 } // namespace tait::cli

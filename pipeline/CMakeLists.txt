@@ -11,6 +11,7 @@ add_library(tait_pipeline STATIC
   cmd_simulate.cpp
   cmd_reconstruct.cpp
   cmd_study.cpp
+  cmd_blender.cpp
   study/study_common.cpp
   study/study_sim.cpp
   study/study_pressure.cpp
@@ -27,3 +28,8 @@ target_compile_definitions(tait_pipeline PRIVATE TAIT_SOURCE_DIR="${PROJECT_SOUR
 add_executable(tait main.cpp)
 target_compile_definitions(tait PRIVATE TAIT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(tait PRIVATE tait_pipeline tait_options)
+
+# tait blender runs scripts/blender/tait_blender.py; the build keeps a copy beside the binary
+# (BUILD/share/tait/), where the command looks first, so a build is usable on its own.
+configure_file(${PROJECT_SOURCE_DIR}/scripts/blender/tait_blender.py
+  ${PROJECT_BINARY_DIR}/share/tait/tait_blender.py COPYONLY)

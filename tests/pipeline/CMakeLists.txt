@@ -15,3 +15,10 @@ target_include_directories(test_end_to_end PRIVATE ${PROJECT_SOURCE_DIR}/tests/c
 # rows and errors fall with resolution where theory says they must.
 tait_add_test(test_study SOURCES test_study.cpp LIBS tait_pipeline LABEL slow)
 add_dependencies(test_study tait)
+
+# The Blender import (scripts/blender/tait_blender.py, tait blender) end to end, in a headless
+# Blender; skipped with one line (exit 77) where Blender is not installed. About a minute.
+add_test(NAME blender.sequence
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_blender.py --tait $<TARGET_FILE:tait>
+    --source-dir ${PROJECT_SOURCE_DIR} --work ${PROJECT_BINARY_DIR}/tests/blender_sequence)
+set_tests_properties(blender.sequence PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)

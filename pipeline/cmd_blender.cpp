@@ -142,7 +142,12 @@ int run_blender(const BlenderOptions& options) {
   if (!options.render_output.empty() && options.render_frame < 0)
     throw InputError("-o is the image of --render FRAME; give --render");
   if (options.samples < 1) throw InputError("--samples: must be at least 1");
-  if (!options.frames.empty()) parse_frame_range(options.frames); // fails early, exit 2
+  if (!options.frames.empty()) {
+    parse_frame_range(options.frames); // fails early, exit 2
+    // tait_blender.py takes A or A:B; a step is a tait frame selection only
+    if (options.frames.find(':') != options.frames.rfind(':'))
+      throw InputError("--frames: the Blender import takes A or A:B (no step)");
+  }
   const std::string blender = find_blender(options);
   const std::string script = find_script(options);
   const fs::path work = fs::path(options.out) / "blender";
@@ -168,12 +173,7 @@ int run_blender(const BlenderOptions& options) {
                                    (work / "report.json").string()};
   if (options.common.threads > 0) // Blender's own thread count (render and geometry)
     argv.insert(argv.begin() + 1, {"--threads", std::to_string(options.common.threads)});
-  if (!options.frames.empty()) {
-    // tait_blender.py takes A or A:B; a step is a tait frame selection only
-    if (options.frames.find(':') != options.frames.rfind(':'))
-      throw InputError("--frames: the Blender import takes A or A:B (no step)");
-    argv.insert(argv.end(), {"--frames", options.frames});
-  }
+  if (!options.frames.empty()) argv.insert(argv.end(), {"--frames", options.frames});
   if (options.particles) {
     const std::string dir = (work / "particles").string();
     export_particles(options.out, options.frames, dir, options.common.quiet);
@@ -194,7 +194,9 @@ int run_blender(const BlenderOptions& options) {
     while (std::getline(in, line))
       if (line.rfind("tait_blender: ", 0) == 0) reason = line.substr(14);
     if (status == 2 && !reason.empty()) throw InputError(reason);
-    throw RunError("blender exited with status " + std::to_string(status) +
+    throw RunError((status < 0 ? std::string("blender did not finish (it could not start, or "
+                                             "crashed or was killed)")
+                               : "blender exited with status " + std::to_string(status)) +
                    (reason.empty() ? "" : ": " + reason) + " (log: " + log + ")");
   }
   progress.advance();

@@ -83,6 +83,10 @@ def _ply_header(path, f):
         elif words[0] == "property":
             if not elements:
                 raise InputError(f"{path}: PLY property before any element")
+            types = words[2:4] if words[1] == "list" else words[1:2]
+            unknown = [t for t in types if t not in PLY_TYPES]
+            if unknown:
+                raise InputError(f"{path}: PLY property type '{unknown[0]}' is not a PLY type")
             if words[1] == "list":
                 elements[-1][2].append((words[4], ("list", PLY_TYPES[words[2]], PLY_TYPES[words[3]])))
             else:
@@ -130,6 +134,7 @@ def read_ply(path):
             row += count
             if name == "vertex":
                 values = np.array([[float(w) for w in r[:len(props)]] for r in rows], np.float64)
+                values = values.reshape(-1, len(props))
                 columns = {p[0]: values[:, k] for k, p in enumerate(props)}
             elif name == "face":
                 tris = []
@@ -188,6 +193,8 @@ def read_glb(path):
 
     def accessor(index):
         acc = doc["accessors"][index]
+        if "bufferView" not in acc or "sparse" in acc:
+            raise InputError(f"{path}: glTF accessor {index} is sparse or has no bufferView")
         view = doc["bufferViews"][acc["bufferView"]]
         comp = np.dtype("<" + GLB_COMPONENTS[acc["componentType"]])
         width = GLB_WIDTH[acc["type"]]
@@ -214,8 +221,8 @@ def read_glb(path):
             for key, name in (("normals", "NORMAL"), ("velocities", "_VELOCITY")):
                 parts[key].append(accessor(attrs[name]).astype(np.float32) if name in attrs else None)
             base += len(pos)
-    if not parts["positions"]:
-        raise InputError(f"{path}: glTF file has no mesh")
+    if not parts["positions"]:  # tait writes an empty surface as a glTF with no mesh
+        return empty_mesh()
     out = {"positions": np.concatenate(parts["positions"]),
            "triangles": np.concatenate(parts["triangles"]).astype(np.int32)}
     for key in ("normals", "velocities"):
@@ -236,9 +243,12 @@ def read_obj(path):
                 elif words[0] == "vn":
                     normals.append([float(w) for w in words[1:4]])
                 elif words[0] == "f":
+                    # OBJ counts from 1; a negative index counts back from the last one read
                     corners = [c.split("/") for c in words[1:]]
                     v = [int(c[0]) for c in corners]
+                    v = [i - 1 if i > 0 else len(positions) + i for i in v]
                     n = [int(c[2]) if len(c) > 2 and c[2] else 0 for c in corners]
+                    n = [i - 1 if i > 0 else (len(normals) + i if i < 0 else -1) for i in n]
                     for k in range(1, len(v) - 1):
                         triangles.append((v[0], v[k], v[k + 1]))
                         corner_normals.append((n[0], n[k], n[k + 1]))
@@ -246,13 +256,10 @@ def read_obj(path):
                 raise InputError(f"{path}:{number}: cannot read '{line.strip()}'")
     pos = np.array(positions, np.float32).reshape(-1, 3)
     tris = np.array(triangles, np.int64).reshape(-1, 3)
-    tris = np.where(tris < 0, tris + len(pos), tris - 1)  # OBJ counts from 1, negatives from the end
     out = {"positions": pos, "triangles": tris.astype(np.int32), "normals": None, "velocities": None}
     cn = np.array(corner_normals, np.int64).reshape(-1)
-    if normals and len(cn) and np.all(cn != 0):
-        nrm = np.array(normals, np.float32).reshape(-1, 3)
-        cn = np.where(cn < 0, cn + len(nrm), cn - 1)
-        out["loop_normals"] = nrm[cn]
+    if normals and len(cn) and np.all(cn >= 0) and cn.max() < len(normals):
+        out["loop_normals"] = np.array(normals, np.float32).reshape(-1, 3)[cn]
     return out
 
 
@@ -275,6 +282,11 @@ def read_stl(path):
             "normals": None, "velocities": None}
 
 
+def empty_mesh():
+    return {"positions": np.zeros((0, 3), np.float32), "triangles": np.zeros((0, 3), np.int32),
+            "normals": None, "velocities": None}
+
+
 READERS = {"ply": read_ply, "glb": read_glb, "obj": read_obj, "stl": read_stl}
 
 
@@ -284,10 +296,27 @@ def read_mesh_file(path):
         raise InputError(f"{path}: unknown mesh format '.{ext}' (ply, glb, obj or stl)")
     if not os.path.isfile(path):
         raise InputError(f"{path}: no such file")
-    data = READERS[ext](path)
+    try:
+        data = READERS[ext](path)
+    except InputError:
+        raise
+    except (KeyError, ValueError, IndexError, TypeError, struct.error, UnicodeDecodeError) as error:
+        raise InputError(f"{path}: cannot read it as {ext.upper()} ({type(error).__name__}: {error})")
     tris = data["triangles"]
     if len(tris) and (tris.min() < 0 or tris.max() >= len(data["positions"])):
         raise InputError(f"{path}: a triangle refers to a vertex the file does not have")
+    # Blender's mesh validation removes triangles that repeat a vertex or another triangle; drop
+    # them here so the mesh is valid as built (tait's own meshes have none).
+    if len(tris):
+        keep = (tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 0] != tris[:, 2])
+        _, first = np.unique(np.sort(tris, axis=1), axis=0, return_index=True)
+        unique = np.zeros(len(tris), bool)
+        unique[first] = True
+        if not np.all(keep & unique):
+            keep &= unique
+            data["triangles"] = tris[keep]
+            if data.get("loop_normals") is not None:
+                data["loop_normals"] = data["loop_normals"].reshape(-1, 3, 3)[keep].reshape(-1, 3)
     return data
 
 
@@ -397,26 +426,51 @@ def build_mesh(name, data, points_only=False):
     return me
 
 
-def frame_for_time(ob, frame_float):
-    """The file frame shown at a (sub)frame: the nearest frame, held before the first and after
-    the last file; a missing frame shows the latest earlier one."""
+def frame_for_time(ob, frame):
+    """The file frame shown at a timeline frame: that frame's file; where it is missing, the
+    latest earlier one; before the first file, the first."""
     frames = list(ob["tait_frames"])
-    wanted = int(math.floor(frame_float + 0.5))
-    earlier = [f for f in frames if f <= wanted]
-    return earlier[-1] if earlier else frames[0]
+    earlier = [f for f in frames if f <= frame] or frames[:1]
+    for f in reversed(earlier):  # files deleted since the import count as missing too
+        if os.path.exists(frame_path(ob, f)):
+            return f
+    return earlier[-1]
+
+
+def sequence_folder(ob):
+    """The folder of the object's files: relative to the .blend when it is there (the run moved
+    with its .blend), else the absolute path it was imported from."""
+    for key in ("tait_dir_relative", "tait_dir"):
+        path = ob.get(key)
+        usable = path and (bpy.data.filepath or not path.startswith("//"))  # "//" needs a .blend
+        if usable:
+            folder = bpy.path.abspath(path)
+            if os.path.isdir(folder):
+                return folder
+    return bpy.path.abspath(ob["tait_dir"])
 
 
 def frame_path(ob, frame):
-    folder = bpy.path.abspath(ob["tait_dir"])
-    return os.path.join(folder, "frame_%05d.%s" % (frame, ob["tait_ext"]))
+    return os.path.join(sequence_folder(ob), "frame_%05d.%s" % (frame, ob["tait_ext"]))
+
+
+def remember_relative_paths(filepath):
+    """Stores each sequence's folder relative to `filepath` (the .blend being written)."""
+    for ob in bpy.data.objects:
+        if "tait_dir" in ob:
+            ob["tait_dir_relative"] = bpy.path.relpath(sequence_folder(ob), start=os.path.dirname(filepath))
 
 
 def show_frame(ob, frame):
     """Swaps the object's mesh for the frame's; the old mesh is freed when nothing else uses it."""
     if ob.get("tait_shown") == frame and ob.data and ob.data.get("tait_frame") == frame:
         return
-    data = _cached_read(frame_path(ob, frame))
-    me = build_mesh("%s_frame_%05d" % (ob.name, frame), data, ob.get("tait_kind") == "particles")
+    try:
+        data = _cached_read(frame_path(ob, frame))
+    except (InputError, OSError):
+        data = None  # show nothing rather than a stale frame; the caller reports why
+    me = build_mesh("%s_frame_%05d" % (ob.name, frame), data or empty_mesh(),
+                    ob.get("tait_kind") == "particles")
     me["tait_frame"] = frame
     material = bpy.data.materials.get(ob.get("tait_material", ""))
     if material:
@@ -426,30 +480,45 @@ def show_frame(ob, frame):
     ob["tait_shown"] = frame
     if old is not None and old.users == 0:
         bpy.data.meshes.remove(old)
+    if data is None:
+        _cached_read(frame_path(ob, frame))  # raises again, with the file named
 
 
 @persistent
 def tait_frame_change(scene, depsgraph=None):
+    # The whole frame's file, also at the subframes Cycles visits for motion blur: the blur
+    # comes from the velocity attribute, not from the neighbouring frames' meshes.
     for ob in scene.objects:
         if "tait_dir" in ob and ob.type == "MESH":
             try:
-                show_frame(ob, frame_for_time(ob, scene.frame_current + scene.frame_subframe))
+                show_frame(ob, frame_for_time(ob, scene.frame_current))
             except (InputError, OSError) as error:
                 print(f"tait: {ob.name}: {error}", file=sys.stderr)
 
 
+@persistent
+def tait_save_post(*_):
+    # Blender 3.4 does not tell save_pre where the file goes; after a save the relative paths
+    # are updated, and the next save keeps them (the absolute ones still work meanwhile).
+    if bpy.data.filepath:
+        remember_relative_paths(bpy.data.filepath)
+
+
+HANDLERS = (("frame_change_pre", tait_frame_change), ("save_post", tait_save_post))
+
+
 def attach_handlers():
-    """Adds the frame-change handler once (idempotent across reloads and copies of this module)."""
-    handlers = bpy.app.handlers.frame_change_pre
-    for h in [h for h in handlers if getattr(h, "__name__", "") == "tait_frame_change"]:
-        handlers.remove(h)
-    handlers.append(tait_frame_change)
+    """Adds the handlers once (idempotent across reloads and copies of this module)."""
+    detach_handlers()
+    for kind, function in HANDLERS:
+        getattr(bpy.app.handlers, kind).append(function)
 
 
 def detach_handlers():
-    handlers = bpy.app.handlers.frame_change_pre
-    for h in [h for h in handlers if getattr(h, "__name__", "") == "tait_frame_change"]:
-        handlers.remove(h)
+    for kind, function in HANDLERS:
+        handlers = getattr(bpy.app.handlers, kind)
+        for h in [h for h in handlers if getattr(h, "__name__", "") == function.__name__]:
+            handlers.remove(h)
 
 
 def embed_script():
@@ -524,6 +593,9 @@ def import_sequence(folder, name="tait fluid", ext=None, first=None, last=None, 
         scene.render.fps = max(1, int(round(fps)))
         scene.render.fps_base = scene.render.fps / fps
         scene.render.use_motion_blur = True
+        # Blender's handler docs: changing data from a frame-change handler while the interface
+        # renders can crash; locking the interface during renders avoids it.
+        scene.render.use_lock_interface = True
     show_frame(ob, frame_for_time(ob, scene.frame_current))
     attach_handlers()
     return ob, timing_source
@@ -548,6 +620,8 @@ def sequence_bounds(ob, samples=5):
         pos = _cached_read(frame_path(ob, f))["positions"]
         if len(pos):
             lo, hi = np.minimum(lo, pos.min(0)), np.maximum(hi, pos.max(0))
+    if not np.all(np.isfinite(lo)):  # every sampled frame is empty: a unit box at the origin
+        lo, hi = np.zeros(3), np.ones(3)
     # Y-up file coordinates -> Blender's Z-up world (the object's rotation)
     return np.array([lo[0], -hi[2], lo[1]]), np.array([hi[0], -lo[2], hi[1]])
 
@@ -677,11 +751,16 @@ def main(argv):
     if not m or int(m.group(1)) < 1 or int(m.group(2)) < 1:
         raise InputError(f"--resolution: '{args.resolution}' is not WIDTHxHEIGHT")
     first, last = _parse_frames(args.frames) if args.frames else (None, None)
+    if args.render is not None and (first is not None and not first <= args.render <= last):
+        raise InputError(f"--render {args.render}: not in --frames {args.frames}")
 
     for ob in list(bpy.data.objects):  # start from an empty scene, not the startup cube
         bpy.data.objects.remove(ob)
     mesh_folder, _ = resolve_run(args.out)
     ob, timing_source = import_sequence(mesh_folder, first=first, last=last)
+    if args.render is not None and not ob["tait_frames"][0] <= args.render <= ob["tait_frames"][-1]:
+        raise InputError(f"--render {args.render}: the sequence holds frames "
+                         f"{ob['tait_frames'][0]}..{ob['tait_frames'][-1]}")
     report = {"mesh_folder": mesh_folder, "format": ob["tait_ext"], "frames": list(ob["tait_frames"]),
               "fps": ob["tait_fps"], "timing_from": timing_source, "blender": bpy.app.version_string}
     if args.particles:
@@ -709,9 +788,7 @@ def main(argv):
     if args.save:
         save = os.path.abspath(args.save)
         os.makedirs(os.path.dirname(save), exist_ok=True)
-        for o in bpy.data.objects:  # paths relative to the .blend: the folder can move with it
-            if "tait_dir" in o:
-                o["tait_dir"] = bpy.path.relpath(bpy.path.abspath(o["tait_dir"]), start=os.path.dirname(save))
+        remember_relative_paths(save)  # the run can move with its .blend
         bpy.ops.wm.save_as_mainfile(filepath=save)  # Blender writes FILE.blend@ and renames it
         report["saved"] = save
     report["wall_seconds"] = time.monotonic() - started

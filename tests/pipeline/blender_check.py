@@ -105,20 +105,24 @@ def check_import(run, script_dir, out_path):
     result["handler_attached"] = any(getattr(h, "__name__", "") == "tait_frame_change"
                                      for h in bpy.app.handlers.frame_change_pre)
 
-    # Motion blur: the same frame rendered with and without the velocity attribute.
+    # Motion blur: the same frame rendered with the file's velocities and with them zeroed
+    # (the attribute kept, so the renders differ only by the motion the velocities give).
     tait_blender.setup_stage(ob, (200, 120), 4)
     scene.frame_set(scene.frame_end)
     blurred = render_pixels(os.path.join(run, "blur_on.png"), scene)
-    if "velocity" in ob.data.attributes:
-        ob.data.attributes.remove(ob.data.attributes["velocity"])
+    attr = ob.data.attributes.get("velocity")
+    if attr is not None:
+        attr.data.foreach_set("vector", np.zeros(len(attr.data) * 3, np.float32))
         still = render_pixels(os.path.join(run, "blur_off.png"), scene)
         result["blur_changed_pixels"] = float((np.abs(blurred - still).sum(-1) > 0.1).mean())
     else:
         result["blur_changed_pixels"] = 0.0
-    scene.frame_set(scene.frame_start)  # reload (the attribute back) before saving
+    scene.frame_set(scene.frame_start)  # reload (the velocities back) before saving
     scene.frame_set(scene.frame_start + 2)
     tait_blender.embed_script()
-    bpy.ops.wm.save_as_mainfile(filepath=os.path.join(run, "check.blend"))
+    blend = os.path.join(run, "check.blend")
+    tait_blender.remember_relative_paths(blend)  # as tait blender saves: the run can move
+    bpy.ops.wm.save_as_mainfile(filepath=blend)
     with open(out_path, "w") as f:
         json.dump(result, f, indent=1)
 

@@ -43,7 +43,8 @@ def run(cmd, expect=0, env=None):
 
 
 def blender_check(*extra, blend=None, trust=False):
-    cmd = [blender, "-b"] + (["-y"] if trust else ["--factory-startup"]) + ([blend] if blend else [])
+    # --factory-startup: no add-on the user installed can stand in for the script the .blend carries
+    cmd = [blender, "-b", "--factory-startup"] + (["-y"] if trust else []) + ([blend] if blend else [])
     cmd += ["--python-exit-code", "1", "--python", os.path.join(args.source_dir, "tests/pipeline/blender_check.py"), "--"]
     run(cmd + list(extra))
 
@@ -105,8 +106,8 @@ for f in frames:
 check(result["frames"]["9"]["velocity_max_magnitude"] > 1.0, "the collapsing column moves faster than 1 m/s by frame 9")
 back = result["visits"][len(frames):]
 check(all(v[0] == v[1] and v[2] == files[v[0]]["vertices"] for v in back), f"stepping back: {back}")
-# Motion blur uses the velocity attribute: removing it changes a visible share of the pixels.
-check(result["blur_changed_pixels"] > 0.002, f"motion blur changed only {result['blur_changed_pixels']:.4f} of the pixels")
+# Motion blur uses the velocities: zeroing them changes a visible share of the pixels.
+check(result["blur_changed_pixels"] > 0.01, f"motion blur changed only {result['blur_changed_pixels']:.4f} of the pixels")
 
 # 3. Saved and reopened without the add-on (Python auto-run allowed, as a trusted file).
 reopen_path = os.path.join(args.work, "reopen.json")
@@ -120,9 +121,25 @@ for f in frames:
     check(got.get("frame_shown") == f and got.get("vertices") == files[f]["vertices"] and got.get("velocity_attribute"),
           f"reopened, frame {f}: shows {got.get('frame_shown')} with {got.get('vertices')} vertices")
 
+# 3b. The run moved elsewhere with its .blend, with frame 5 deleted and frame 6 empty: the
+# object reads the moved files (relative paths), holds frame 4 over the gap and shows nothing at 6.
+moved = os.path.join(args.work, "moved")
+shutil.copytree(out, moved)
+os.remove(os.path.join(moved, "mesh", "frame_00005.ply"))
+with open(os.path.join(moved, "mesh", "frame_00006.ply"), "wb") as f:
+    f.write(b"ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+            b"property float z\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n")
+blender_check("reopen", reopen_path, blend=os.path.join(moved, "check.blend"), trust=True)
+reopened = json.load(open(reopen_path))
+shown_moved = reopened["frames"].get(name, {})
+for f in frames:
+    want = 0 if f == 6 else files[4 if f == 5 else f]["vertices"]
+    got = shown_moved.get(str(f), {})
+    check(got.get("vertices") == want, f"moved run, frame {f}: {got.get('vertices')} vertices, expected {want}")
+
 # 4. Rendered from the command line out of the saved file: frames 1 and 9 show different meshes.
 renders = os.path.join(args.work, "cli_")
-run([blender, "-b", "-y", blend, "-o", renders + "####", "-F", "PNG", "-f", "1", "-f", "9"])
+run([blender, "-b", "--factory-startup", "-y", blend, "-o", renders + "####", "-F", "PNG", "-f", "1", "-f", "9"])
 for f in (1, 9):
     blender_check("image", renders + "%04d.png" % f, image)
     check(json.load(open(image))["not_background"] > 0.05, f"command-line render of frame {f} is empty")
@@ -165,10 +182,14 @@ for folder, fmt in zip(folders, ("glb", "obj", "stl")):
 
 # 6. Errors: a missing Blender names the program (exit 1); a folder without meshes names it (exit 2).
 env = dict(os.environ, PATH="/nonexistent")
+env.pop("TAIT_BLENDER", None)
 done = run([args.tait, "blender", out], expect=1, env=env)
 check("'blender'" in done.stderr and len(done.stderr.strip().splitlines()) == 1, f"missing blender: {done.stderr!r}")
 done = run([args.tait, "blender", os.path.join(out, "cache")], expect=2)
 check("no mesh frames" in done.stderr and "cache" in done.stderr, f"no meshes: {done.stderr!r}")
+check(not os.path.exists(os.path.join(out, "cache", "blender")), "a refused OUT gets no blender folder")
+done = run([args.tait, "blender", out, "--frames", "0:2", "--render", "8", "-o", os.path.join(args.work, "x.png")], expect=2)
+check("--render 8" in done.stderr, f"render outside --frames: {done.stderr!r}")
 
 if failures:
     raise SystemExit(f"{len(failures)} checks failed")

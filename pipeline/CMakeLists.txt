@@ -12,6 +12,8 @@ add_library(tait_pipeline STATIC
   cmd_reconstruct.cpp
   cmd_study.cpp
   cmd_blender.cpp
+  cmd_merge_reports.cpp
+  cmd_submit.cpp
   study/study_common.cpp
   study/study_sim.cpp
   study/study_pressure.cpp

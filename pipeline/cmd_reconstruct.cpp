@@ -43,6 +43,7 @@ struct ReconstructOptions {
   double support_radius = 0.0;
   std::string format;
   std::string frames;
+  std::string report; // report path; "" = DIR/report.json
   double particle_spacing = 0.0;
   double rest_density = 0.0;
   std::string volume = "rest";
@@ -149,7 +150,8 @@ int run_reconstruct(const ReconstructOptions& options) {
     }
   } cleanup{created};
 
-  const std::string report_path = (out_dir / "report.json").string();
+  const std::string report_path =
+      options.report.empty() ? (out_dir / "report.json").string() : options.report;
   // Spacing for the report's voxel size in metres: the command line's, else the first cache's.
   double spacing = options.particle_spacing;
   if (!(spacing > 0) && !is_point_file(jobs.front().input))
@@ -271,6 +273,9 @@ Command add_reconstruct_command(CLI::App& root) {
       ->check(CLI::IsMember({"rest", "summation"}));
   app->add_flag("--write-field", options->write_field,
                 "also write the colour field as DIR/STEM_field.vdb (FloatGrid \"density\")");
+  app->add_option("--report", options->report,
+                  "write the report here instead of DIR/report.json (one per task when several "
+                  "tasks share DIR; tait merge-reports joins them)");
   app->add_flag("--force", options->force, "redo frames whose output is already up to date");
   app->add_flag("--no-cleanup", options->no_cleanup, "skip the mesh clean-up");
   app->add_option("--smooth", options->smooth, "CGAL tangential smoothing iterations (0 = off)")

@@ -1,4 +1,4 @@
-// tait simulate SCENE.json -o OUT [--threads N] [--frames N] [--quiet]
+// tait simulate SCENE.json -o OUT [--threads N] [--frames N] [--resume] [--time-budget S] [--quiet]
 // Runs the WCSPH solver (tait_sim) and writes OUT/cache/frame_%05d.vdb for every frame plus
 // OUT/cache/run.json (docs/architecture.md, "The contracts").
 #include <chrono>
@@ -23,19 +23,22 @@ struct SimulateOptions {
   std::string out;
   int frames = 0;
   bool resume = false;
+  double time_budget = 0.0; // seconds; 0 = none
   CommonOptions common;
 };
 
 int run_simulate(const SimulateOptions& options) {
   const sim::Scene scene = sim::load_scene(options.scene);
   if (options.frames < 0) throw InputError("--frames: must not be negative");
+  if (options.time_budget < 0) throw InputError("--time-budget: must not be negative");
   const auto threads_guard = limit_threads(options.common);
   const int threads = active_threads();
   Progress progress("simulate " + scene.name,
                     static_cast<std::size_t>(frames_to_simulate(scene, options.frames)),
                     options.common.quiet);
-  const sim::RunResult result = simulate_to_cache(scene, options.out, options.frames,
-                                                  options.common, progress, {}, options.resume);
+  const sim::RunResult result =
+      simulate_to_cache(scene, options.out, options.frames, options.common, progress, {},
+                        options.resume, options.time_budget);
 
   std::ostringstream extra;
   std::uint64_t steps = 0;
@@ -51,6 +54,12 @@ int run_simulate(const SimulateOptions& options) {
         << " M particle-steps/s, " << threads << " threads -> " << cache_dir;
   progress.finish(extra.str());
   std::cout << cache_dir << "\n";
+  if (!result.finished) {
+    if (!options.common.quiet)
+      std::cerr << "tait: simulate: stopped after frame " << result.frames.back().frame
+                << " for the time budget; continue with --resume\n";
+    return kExitNotFinished;
+  }
   return 0;
 }
 
@@ -70,6 +79,9 @@ Command add_simulate_command(CLI::App& root) {
   app->add_flag("--resume", options->resume,
                 "continue a killed run from OUT/cache/checkpoint.tait (after its last whole "
                 "frame); the caches come out bit-identical to an uninterrupted run");
+  app->add_option("--time-budget", options->time_budget,
+                  "seconds: stop cleanly at the last frame boundary that fits (checkpoint "
+                  "written, exit status 75: not finished, resume me with --resume)");
   add_common_options(app, options->common);
   return {app, [options]() -> int { return run_simulate(*options); }};
 }

@@ -98,5 +98,7 @@ Command add_reconstruct_command(CLI::App& root);
 Command add_run_command(CLI::App& root);
 Command add_compare_command(CLI::App& root);
 Command add_blender_command(CLI::App& root);
+Command add_merge_reports_command(CLI::App& root);
+Command add_submit_command(CLI::App& root);
 
 } // namespace tait::cli

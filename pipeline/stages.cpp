@@ -1,5 +1,6 @@
 #include "stages.h"
 
+#include <algorithm>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
@@ -31,7 +32,7 @@ int frames_to_simulate(const sim::Scene& scene, int max_frames) {
 sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out, int max_frames,
                                  const CommonOptions& common, Progress& progress,
                                  const std::function<void(int, const std::string&)>& on_written,
-                                 bool resume) {
+                                 bool resume, double time_budget) {
   const auto start = std::chrono::steady_clock::now();
   const int threads = active_threads();
   const fs::path cache_dir = fs::path(out) / "cache";
@@ -99,6 +100,20 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
       progress.advance();
     settings.resume = std::move(point);
   }
+  if (time_budget > 0) {
+    // The next frame is expected to take up to kBudgetSafety times the slowest of the last
+    // kBudgetWindow frames (frames slow down when a splash starts); stop before it when that
+    // would overrun the budget. The frame just written has its checkpoint already.
+    std::vector<double> recent;
+    settings.stop_after = [&, recent](const sim::FrameRecord& record) mutable {
+      constexpr std::size_t kBudgetWindow = 3;
+      constexpr double kBudgetSafety = 1.5;
+      recent.push_back(record.wall_seconds);
+      if (recent.size() > kBudgetWindow) recent.erase(recent.begin());
+      const double next = kBudgetSafety * *std::max_element(recent.begin(), recent.end());
+      return seconds_since(start) + next > time_budget;
+    };
+  }
   settings.on_warning = [&](const std::string& message) {
     if (!common.quiet)
       std::cerr << (progress.interactive() ? "\n" : "") << "tait: warning: " << scene.name << ": "
@@ -124,6 +139,7 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
     partial.wall_seconds = seconds_since(start);
     nlohmann::json doc = sim::run_report(scene, partial, threads);
     doc["failed"] = true;
+    doc["finished"] = false;
     write_json_atomically(run_json, doc);
     throw;
   }
@@ -131,6 +147,7 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
   result.wall_seconds = seconds_since(start);
   nlohmann::json doc = sim::run_report(scene, result, threads);
   if (resumed_from >= 0) doc["resumed_after_frame"] = resumed_from;
+  if (!result.finished) doc["stopped_for_time_budget"] = true;
   write_json_atomically(run_json, doc);
   return result;
 }
@@ -166,6 +183,11 @@ nlohmann::json mesh_frame_entry(const reconstruct::FrameOutcome& o) {
   return j;
 }
 
+std::string host_name() {
+  char name[256] = {};
+  return gethostname(name, sizeof name - 1) == 0 ? std::string(name) : std::string();
+}
+
 nlohmann::json mesh_report(const reconstruct::ReconstructionSettings& settings,
                            const std::string& format, int threads, double wall_seconds,
                            double spacing, const std::vector<reconstruct::FrameOutcome>& outcomes) {
@@ -176,6 +198,7 @@ nlohmann::json mesh_report(const reconstruct::ReconstructionSettings& settings,
   report["support_radius_spacings"] = reconstruct::effective_support_radius(settings);
   report["voxel_size"] = spacing > 0 ? nlohmann::json(voxel_spacings * spacing) : nullptr; // m
   report["threads"] = threads;
+  report["host"] = host_name();
   report["format"] = format;
   report["volume"] = settings.volume;
   report["wall_seconds"] = wall_seconds;

@@ -79,6 +79,10 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
     result.frames.push_back(record);
     if (settings.on_checkpoint) settings.on_checkpoint(record, solver.checkpoint(), result.frames);
     frame_start = Clock::now();
+    if (f + 1 < frames && settings.stop_after && settings.stop_after(record)) {
+      result.finished = false;
+      break;
+    }
   }
   result.counters = solver.counters();
   result.wall_seconds = seconds_since(run_start);

@@ -115,6 +115,7 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
   }
   doc["steps"] = total_steps;
   doc["frames"] = frames;
+  doc["finished"] = result.finished;
   return doc;
 }
 

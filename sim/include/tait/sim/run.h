@@ -72,6 +72,9 @@ struct RunSettings {
   /// Continue after resume.frame instead of starting at frame 0 (the frames up to it are not
   /// delivered again; their records are taken from resume.records).
   ResumePoint resume;
+  /// Asked after each frame (after its checkpoint) whether to stop there; true ends the run
+  /// cleanly with RunResult::finished false (tait simulate --time-budget). Unset = never.
+  std::function<bool(const FrameRecord& record)> stop_after;
 };
 
 /// The outcome of a run.
@@ -89,6 +92,7 @@ struct RunResult {
   WorkCounters counters;
   std::vector<FrameRecord> frames;
   double wall_seconds = 0;
+  bool finished = true; ///< false when RunSettings::stop_after stopped it before its last frame
 };
 
 /// Runs the scene. Throws RunError (numerical blow-up: step, particle and quantity named) after

@@ -1,0 +1,337 @@
+// tait submit SCENE.json -o OUT [--tasks N] [--partition P] [--time-limit T] [--frames N]
+//             [--sim-cpus C] [--mesh-cpus C] [--sim-time-budget S] [--dry-run]
+// Writes and submits with sbatch the Slurm job chain of a whole run (docs/pipeline.md, "On a
+// Slurm cluster"): a job array of N meshing tasks over contiguous frame ranges, submitted held;
+// the simulation, a chain of jobs each `tait simulate --resume --time-budget` within the time
+// limit, which releases each meshing task once its frames are all in the cache (a dependency per
+// chunk, so meshing starts while the solver runs on); and a merge job, after the whole array,
+// that joins the tasks' reports into OUT/mesh/report.json. Slurm does all the scheduling.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <regex>
+#include <sstream>
+
+#include "common.h"
+#include "stages.h"
+#include "tait/atomic_file.h"
+#include "tait/cache/frame.h"
+#include "tait/errors.h"
+#include "tait/sim/scene.h"
+
+namespace tait::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// The simulation's budget inside a job of limit L: L minus kBudgetMargin of it, and at least
+// kBudgetMinimumMargin seconds, for start-up, the last checkpoint and Slurm's own slack.
+constexpr double kBudgetMargin = 0.1;
+constexpr double kBudgetMinimumMargin = 30.0; // s
+// How often the simulation job looks for finished chunks to release (the watcher's poll).
+constexpr int kReleasePollSeconds = 5;
+
+struct SubmitOptions {
+  CommonOptions common;
+  std::string scene;
+  std::string out;
+  int tasks = 4;
+  std::string partition;
+  std::string time_limit;
+  int frames = 0;
+  int sim_cpus = 2;
+  int mesh_cpus = 1;
+  double sim_time_budget = 0.0;
+  bool dry_run = false;
+};
+
+// Slurm's time formats: M, M:S, H:M:S, D-H, D-H:M, D-H:M:S. Returns seconds; throws InputError.
+double parse_time_limit(const std::string& text) {
+  static const std::regex days(R"((\d+)-(\d+)(?::(\d+))?(?::(\d+))?)");
+  static const std::regex clock(R"((\d+)(?::(\d+))?(?::(\d+))?)");
+  std::smatch m;
+  auto num = [&](int i) { return m[i].matched ? std::stod(m[i].str()) : 0.0; };
+  double seconds = -1;
+  if (std::regex_match(text, m, days)) {
+    seconds = num(1) * 86400 + num(2) * 3600 + num(3) * 60 + num(4);
+  } else if (std::regex_match(text, m, clock)) {
+    if (!m[2].matched)
+      seconds = num(1) * 60; // M
+    else if (!m[3].matched)
+      seconds = num(1) * 60 + num(2); // M:S
+    else
+      seconds = num(1) * 3600 + num(2) * 60 + num(3); // H:M:S
+  }
+  if (!(seconds > 0))
+    throw InputError("--time-limit: '" + text +
+                     "' is not a Slurm time (M, M:S, H:M:S, D-H, D-H:M or D-H:M:S)");
+  return seconds;
+}
+
+// A word for bash, single-quoted.
+std::string quote(const std::string& word) {
+  std::string out = "'";
+  for (char c : word)
+    out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string find_program(const std::string& name) {
+  if (const char* path = std::getenv("PATH")) {
+    std::stringstream dirs(path);
+    std::string dir;
+    while (std::getline(dirs, dir, ':')) {
+      const fs::path candidate = fs::path(dir) / name;
+      std::error_code ec;
+      if (!dir.empty() && fs::is_regular_file(candidate, ec) &&
+          access(candidate.c_str(), X_OK) == 0)
+        return candidate.string();
+    }
+  }
+  return {};
+}
+
+struct Chunk {
+  int first = 0;
+  int last = 0;
+};
+
+// N contiguous ranges covering 0..total-1, the first ones one frame longer when N does not
+// divide it.
+std::vector<Chunk> chunks(int total, int tasks) {
+  std::vector<Chunk> out;
+  const int n = std::max(1, std::min(tasks, total));
+  int next = 0;
+  for (int i = 0; i < n; ++i) {
+    const int size = total / n + (i < total % n ? 1 : 0);
+    out.push_back({next, next + size - 1});
+    next += size;
+  }
+  return out;
+}
+
+std::string sbatch_header(const std::string& name, const std::string& log, int cpus,
+                          const SubmitOptions& options) {
+  std::ostringstream h;
+  h << "#!/bin/bash\n"
+    << "#SBATCH --job-name=" << name << "\n"
+    << "#SBATCH --output=" << log << "\n"
+    << "#SBATCH --cpus-per-task=" << cpus << "\n";
+  if (!options.time_limit.empty()) h << "#SBATCH --time=" << options.time_limit << "\n";
+  if (!options.partition.empty()) h << "#SBATCH --partition=" << options.partition << "\n";
+  return h.str();
+}
+
+struct Scripts {
+  std::string simulate, mesh, merge;
+};
+
+Scripts write_scripts(const SubmitOptions& options, const std::string& tait,
+                      const std::string& scene_path, const sim::Scene& scene, int total,
+                      const std::vector<Chunk>& ranges, double budget) {
+  const fs::path out = fs::absolute(options.out);
+  const fs::path slurm = out / "slurm";
+  const std::string cache = (out / "cache").string();
+  Scripts s;
+
+  std::ostringstream mesh;
+  mesh << sbatch_header("tait-mesh", (slurm / "mesh-%a.log").string(), options.mesh_cpus, options)
+       << "#SBATCH --array=0-" << ranges.size() - 1 << "\n"
+       << "# Meshing task i of " << ranges.size() << " (tait submit): submitted held; the "
+       << "simulation job releases it once frames RANGES[i] are all in the cache.\n"
+       << "set -u\nRANGES=(";
+  for (const Chunk& c : ranges)
+    mesh << " " << c.first << ":" << c.last;
+  mesh << " )\n"
+       << "exec " << quote(tait) << " reconstruct " << quote(cache) << " -o "
+       << quote((out / "mesh").string()) << " --frames \"${RANGES[$SLURM_ARRAY_TASK_ID]}\""
+       << " --kernel " << quote(scene.reconstruction.kernel) << " --voxel-size "
+       << scene.reconstruction.voxel_size << " --format " << quote(scene.reconstruction.format)
+       << " --report " << quote((slurm / "mesh-report-").string())
+       << "\"$SLURM_ARRAY_TASK_ID\".json --threads \"${SLURM_CPUS_PER_TASK:-" << options.mesh_cpus
+       << "}\" --quiet\n";
+  s.mesh = mesh.str();
+
+  std::ostringstream merge;
+  merge << sbatch_header("tait-merge", (slurm / "merge.log").string(), 1, options)
+        << "# Joins the meshing tasks' reports into OUT/mesh/report.json (tait submit).\n"
+        << "set -u\nexec " << quote(tait) << " merge-reports";
+  for (std::size_t i = 0; i < ranges.size(); ++i)
+    merge << " " << quote((slurm / ("mesh-report-" + std::to_string(i) + ".json")).string());
+  merge << " -o " << quote((out / "mesh" / "report.json").string()) << " --quiet\n";
+  s.merge = merge.str();
+
+  std::ostringstream sim;
+  sim << sbatch_header("tait-sim", (slurm / "simulate-%j.log").string(), options.sim_cpus, options)
+      << "# The simulation of " << scene.name << " (tait submit): one job of a chain. Each job\n"
+      << "# continues from the checkpoint (--resume) and stops at a frame boundary within its\n"
+      << "# budget (exit 75), then submits the next; a background watcher releases each held\n"
+      << "# meshing task (job $TAIT_MESH_JOB) once its frames are all written.\n"
+      << "set -u\n"
+      << "SLURM_DIR=" << quote(slurm.string()) << "\n"
+      << "FIRST=(";
+  for (const Chunk& c : ranges)
+    sim << " " << c.first;
+  sim << " )\nLAST=(";
+  for (const Chunk& c : ranges)
+    sim << " " << c.last;
+  sim << " )\n"
+      << "release_ready() {\n"
+      << "  for i in \"${!FIRST[@]}\"; do\n"
+      << "    [ -e \"$SLURM_DIR/released-$i\" ] && continue\n"
+      << "    for ((f = FIRST[i]; f <= LAST[i]; f++)); do\n"
+      << "      [ -e " << quote(cache) << "/$(printf frame_%05d.vdb \"$f\") ] || continue 2\n"
+      << "    done\n"
+      << "    scontrol release \"${TAIT_MESH_JOB}_$i\" && touch \"$SLURM_DIR/released-$i\"\n"
+      << "  done\n"
+      << "}\n"
+      << "( while sleep " << kReleasePollSeconds << "; do release_ready; done ) &\n"
+      << "watcher=$!\n"
+      << quote(tait) << " simulate " << quote(scene_path) << " -o " << quote(out.string())
+      << " --resume --threads \"${SLURM_CPUS_PER_TASK:-" << options.sim_cpus << "}\" --quiet";
+  if (options.frames > 0) sim << " --frames " << options.frames;
+  if (budget > 0) sim << " --time-budget " << budget;
+  sim << "\nstatus=$?\n"
+      << "kill \"$watcher\" 2>/dev/null\nwait \"$watcher\" 2>/dev/null\nrelease_ready\n"
+      << "case $status in\n"
+      << "  0) exit 0 ;;\n"
+      << "  " << kExitNotFinished << ")  # not finished: the next job of the chain resumes it\n"
+      << "    next=$(sbatch --parsable --export=ALL,TAIT_MESH_JOB=\"$TAIT_MESH_JOB\" "
+      << "\"$SLURM_DIR/simulate.sh\") || { scancel \"$TAIT_MESH_JOB\"; exit 1; }\n"
+      << "    echo \"$next\" >> \"$SLURM_DIR/simulation-jobs\"\n"
+      << "    exit 0 ;;\n"
+      << "  *) scancel \"$TAIT_MESH_JOB\"; exit $status ;;  # failed: no meshing, no merge\n"
+      << "esac\n";
+  s.simulate = sim.str();
+  (void)total;
+  return s;
+}
+
+void write_script(const fs::path& path, const std::string& text) {
+  write_file_atomically(path.string(), text);
+  ::chmod(path.c_str(), 0755);
+}
+
+// sbatch --parsable ARGS...; returns the job id (the part before any ";cluster").
+std::string sbatch(const std::string& program, std::vector<std::string> args,
+                   const std::string& log) {
+  args.insert(args.begin(), {program, "--parsable"});
+  std::string output;
+  const int status = run_program(args, "", &output);
+  const std::string id = output.substr(0, output.find_first_of(";\n"));
+  if (status != 0 || id.empty() || id.find_first_not_of("0123456789") != std::string::npos)
+    throw RunError("submit: sbatch failed (status " + std::to_string(status) + ") for " +
+                   args.back() + (output.empty() ? "" : ": " + output) + "; see " + log);
+  return id;
+}
+
+int run_submit(const SubmitOptions& options) {
+  const sim::Scene scene = sim::load_scene(options.scene);
+  if (options.tasks < 1) throw InputError("--tasks: must be at least 1");
+  if (options.frames < 0) throw InputError("--frames: must not be negative");
+  if (options.sim_cpus < 1 || options.mesh_cpus < 1)
+    throw InputError("--sim-cpus and --mesh-cpus: must be at least 1");
+  double budget = options.sim_time_budget;
+  if (budget < 0) throw InputError("--sim-time-budget: must not be negative");
+  if (!options.time_limit.empty()) {
+    const double limit = parse_time_limit(options.time_limit);
+    if (budget == 0) budget = limit - std::max(kBudgetMargin * limit, kBudgetMinimumMargin);
+    if (budget <= 0 || budget >= limit)
+      throw InputError("--time-limit " + options.time_limit +
+                       ": too short for the simulation's margin; give --sim-time-budget SECONDS");
+  }
+  const fs::path out = fs::absolute(options.out);
+  const fs::path cache_dir = out / "cache";
+  // Frames already in OUT/cache are only this run's when a checkpoint of it is there (a
+  // resubmission resumes it; the solver refuses a checkpoint of another scene).
+  if (fs::is_directory(cache_dir) && !cache::list_frames(cache_dir.string()).empty() &&
+      !fs::exists(cache_dir / kCheckpointFile))
+    throw InputError(cache_dir.string() +
+                     ": holds frames but no checkpoint; choose an empty OUT or remove them");
+  const int total = frames_to_simulate(scene, options.frames);
+  const std::vector<Chunk> ranges = chunks(total, options.tasks);
+  std::error_code ec;
+  const std::string tait = fs::read_symlink("/proc/self/exe", ec).string();
+  const std::string scene_path = fs::absolute(options.scene).string();
+  const Scripts scripts = write_scripts(options, tait, scene_path, scene, total, ranges, budget);
+  const fs::path slurm = out / "slurm";
+
+  if (options.dry_run) {
+    std::cout << "# " << (slurm / "mesh.sh").string() << "\n"
+              << scripts.mesh << "\n# " << (slurm / "merge.sh").string() << "\n"
+              << scripts.merge << "\n# " << (slurm / "simulate.sh").string() << "\n"
+              << scripts.simulate;
+    return 0;
+  }
+  const std::string program = find_program("sbatch");
+  if (program.empty())
+    throw RunError("submit: the program 'sbatch' is not installed (not on PATH); install "
+                   "Slurm's client (Debian's slurm-wlm; scripts/install-deps does)");
+  fs::create_directories(slurm);
+  fs::create_directories(out / "mesh");
+  for (const auto& entry : fs::directory_iterator(slurm)) // a new chain: nothing released yet
+    if (entry.path().filename().string().rfind("released-", 0) == 0) fs::remove(entry.path());
+  write_script(slurm / "mesh.sh", scripts.mesh);
+  write_script(slurm / "merge.sh", scripts.merge);
+  write_script(slurm / "simulate.sh", scripts.simulate);
+  const std::string log = (slurm / "submit.log").string();
+
+  const std::string mesh_job = sbatch(program, {"--hold", (slurm / "mesh.sh").string()}, log);
+  const std::string merge_job = sbatch(program,
+                                       {"--dependency=afterok:" + mesh_job,
+                                        "--kill-on-invalid-dep=yes", (slurm / "merge.sh").string()},
+                                       log);
+  const std::string sim_job = sbatch(
+      program, {"--export=ALL,TAIT_MESH_JOB=" + mesh_job, (slurm / "simulate.sh").string()}, log);
+  write_file_atomically((slurm / "simulation-jobs").string(), sim_job + "\n");
+
+  nlohmann::json report;
+  report["scene"] = scene.name;
+  report["scene_file"] = scene_path;
+  report["frames"] = total;
+  report["tasks"] = nlohmann::json::array();
+  for (const Chunk& c : ranges)
+    report["tasks"].push_back({{"first", c.first}, {"last", c.last}});
+  report["jobs"] = {{"simulate", sim_job}, {"mesh", mesh_job}, {"merge", merge_job}};
+  report["sim_time_budget"] = budget;
+  report["time_limit"] = options.time_limit;
+  report["partition"] = options.partition;
+  write_json_atomically((slurm / "submit.json").string(), report);
+  if (!options.common.quiet)
+    std::cerr << "submit: " << scene.name << ", " << total << " frames, " << ranges.size()
+              << " meshing tasks: simulation job " << sim_job << ", meshing array " << mesh_job
+              << ", merge " << merge_job << "\n";
+  std::cout << sim_job << " " << mesh_job << " " << merge_job << "\n";
+  return 0;
+}
+
+} // namespace
+
+Command add_submit_command(CLI::App& root) {
+  auto options = std::make_shared<SubmitOptions>();
+  auto* app = root.add_subcommand(
+      "submit", "Submit a whole run to Slurm: simulation chain, meshing array, report merge");
+  app->add_option("scene", options->scene, "scene file (JSON)")->required();
+  app->add_option("-o,--output", options->out, "output folder (shared by every job)")->required();
+  app->add_option("--tasks", options->tasks, "meshing tasks (default 4)");
+  app->add_option("--partition", options->partition, "Slurm partition (default: Slurm's)");
+  app->add_option("--time-limit", options->time_limit,
+                  "each job's limit, in Slurm's format (e.g. 30, 1:00:00); the simulation stops "
+                  "within it and continues in the next job of its chain");
+  app->add_option("--frames", options->frames, "stop after N frames (as tait simulate)");
+  app->add_option("--sim-cpus", options->sim_cpus, "CPUs of the simulation job (default 2)");
+  app->add_option("--mesh-cpus", options->mesh_cpus, "CPUs of each meshing task (default 1)");
+  app->add_option("--sim-time-budget", options->sim_time_budget,
+                  "seconds each simulation job may run (default: the time limit less 10%, at "
+                  "least 30 s less)");
+  app->add_flag("--dry-run", options->dry_run, "print the job scripts; submit nothing");
+  add_common_options(app, options->common);
+  return {app, [options]() -> int { return run_submit(*options); }};
+}
+
+} // namespace tait::cli

@@ -22,3 +22,15 @@ add_test(NAME blender.sequence
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_blender.py --tait $<TARGET_FILE:tait>
     --source-dir ${PROJECT_SOURCE_DIR} --work ${PROJECT_BINARY_DIR}/tests/blender_sequence)
 set_tests_properties(blender.sequence PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+tait_add_test(test_cluster SOURCES test_cluster.cpp LIBS tait_core)
+add_dependencies(test_cluster tait)
+target_include_directories(test_cluster PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
+
+# tait submit on a real single-node Slurm the test starts itself (label slurm; in the default
+# run and CI, skipped with one line (exit 77) where the daemons cannot start). About a minute.
+add_test(NAME slurm.submit
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_slurm.py --tait $<TARGET_FILE:tait>
+    --source-dir ${PROJECT_SOURCE_DIR} --work ${PROJECT_BINARY_DIR}/tests/slurm_submit)
+set_tests_properties(slurm.submit PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 900
+  RUN_SERIAL TRUE)

@@ -1,0 +1,210 @@
+// Batch work beyond one machine, without a scheduler: `tait simulate --time-budget` as a chain of
+// invocations, the job scripts `tait submit --dry-run` writes, and `tait merge-reports`. The real
+// Slurm test is test_slurm.py (ctest label slurm).
+#include <gtest/gtest.h>
+
+#include <regex>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "run_command.h"
+#include "tait/atomic_file.h"
+#include "test_support.h"
+#include "tiny_scene.h"
+
+namespace tait {
+namespace {
+
+namespace fs = std::filesystem;
+using test::kTinyFrames;
+using test::kTinyScene;
+using test::run_tait;
+
+std::set<std::string> vdb_files(const fs::path& dir) {
+  std::set<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().extension() == ".vdb") names.insert(entry.path().filename().string());
+  return names;
+}
+
+class Cluster : public ::testing::Test {
+protected:
+  void SetUp() override {
+    dir_ = std::make_unique<test::ScratchDir>("cluster");
+    scene_ = dir_->file("tiny.json");
+    write_file_atomically(scene_, kTinyScene);
+  }
+  std::unique_ptr<test::ScratchDir> dir_;
+  std::string scene_;
+};
+
+TEST_F(Cluster, TimeBudgetedSimulationsChainToBitIdenticalCaches) {
+  const std::string whole = dir_->file("whole"), chained = dir_->file("chained");
+  auto result =
+      run_tait("simulate '" + scene_ + "' -o '" + whole + "' --quiet", dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  // A budget far below one frame's time: every invocation computes one frame (at least one, so
+  // the chain always advances), checkpoints it and exits 75, until the last frame exits 0.
+  int invocations = 0, status = 75;
+  while (status == 75 && invocations < 2 * kTinyFrames) {
+    result = run_tait("simulate '" + scene_ + "' -o '" + chained + "' --resume --time-budget 1e-6",
+                      dir_->path().string());
+    status = result.status;
+    ++invocations;
+    if (status == 75) {
+      EXPECT_NE(result.err.find("--resume"), std::string::npos) << result.err;
+      const auto report = nlohmann::json::parse(test::slurp(chained + "/cache/run.json"));
+      EXPECT_FALSE(report["finished"].get<bool>());
+      EXPECT_TRUE(report["stopped_for_time_budget"].get<bool>());
+      EXPECT_EQ(report["frames"].size(), static_cast<std::size_t>(invocations));
+    }
+  }
+  ASSERT_EQ(status, 0) << result.err;
+  EXPECT_EQ(invocations, kTinyFrames);
+  const auto report = nlohmann::json::parse(test::slurp(chained + "/cache/run.json"));
+  EXPECT_TRUE(report["finished"].get<bool>());
+  EXPECT_FALSE(report.contains("stopped_for_time_budget"));
+  ASSERT_EQ(vdb_files(chained + "/cache"), vdb_files(whole + "/cache"));
+  for (const auto& name : vdb_files(whole + "/cache"))
+    EXPECT_EQ(test::slurp(whole + "/cache/" + name), test::slurp(chained + "/cache/" + name))
+        << name;
+  // A budget the whole run fits in finishes in one go.
+  result = run_tait("simulate '" + scene_ + "' -o '" + dir_->file("roomy") +
+                        "' --time-budget 3600 --quiet",
+                    dir_->path().string());
+  EXPECT_EQ(result.status, 0) << result.err;
+  result = run_tait("simulate '" + scene_ + "' -o '" + whole + "' --time-budget -1",
+                    dir_->path().string());
+  EXPECT_EQ(result.status, 2);
+  EXPECT_NE(result.err.find("--time-budget"), std::string::npos) << result.err;
+}
+
+// The frame ranges of the meshing array in a dry run's mesh.sh, as (first, last) pairs.
+std::vector<std::pair<int, int>> mesh_ranges(const std::string& scripts) {
+  std::smatch m;
+  EXPECT_TRUE(std::regex_search(scripts, m, std::regex(R"(RANGES=\(([^)]*)\))"))) << scripts;
+  std::vector<std::pair<int, int>> out;
+  const std::string list = m[1].str();
+  const std::regex range(R"((\d+):(\d+))");
+  for (auto it = std::sregex_iterator(list.begin(), list.end(), range);
+       it != std::sregex_iterator(); ++it)
+    out.emplace_back(std::stoi((*it)[1].str()), std::stoi((*it)[2].str()));
+  return out;
+}
+
+TEST_F(Cluster, SubmitDryRunShardsEveryFrameOnceAndBudgetsWithinTheLimit) {
+  for (int tasks : {1, 3, 7, 50}) {
+    const auto result = run_tait("submit '" + scene_ + "' -o '" + dir_->file("out") + "' --tasks " +
+                                     std::to_string(tasks) + " --dry-run",
+                                 dir_->path().string());
+    ASSERT_EQ(result.status, 0) << result.err;
+    const auto ranges = mesh_ranges(result.out);
+    ASSERT_EQ(ranges.size(), static_cast<std::size_t>(std::min(tasks, kTinyFrames))) << tasks;
+    int next = 0; // contiguous, in order, covering 0..frames-1 exactly once
+    for (const auto& [first, last] : ranges) {
+      EXPECT_EQ(first, next) << tasks;
+      EXPECT_GE(last, first) << tasks;
+      next = last + 1;
+    }
+    EXPECT_EQ(next, kTinyFrames) << tasks;
+    EXPECT_NE(result.out.find("#SBATCH --array=0-" + std::to_string(ranges.size() - 1)),
+              std::string::npos);
+    EXPECT_NE(result.out.find("merge-reports"), std::string::npos);
+    EXPECT_NE(result.out.find("simulate '" + scene_ + "'"), std::string::npos);
+    EXPECT_FALSE(fs::exists(dir_->file("out"))) << "a dry run writes nothing";
+  }
+  // The simulation's budget: a 10-minute limit less 10% (60 s, above the 30 s minimum margin).
+  auto result = run_tait("submit '" + scene_ + "' -o '" + dir_->file("out") +
+                             "' --time-limit 10 --partition short --dry-run",
+                         dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  EXPECT_NE(result.out.find("--time-budget 540"), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("#SBATCH --time=10\n"), std::string::npos);
+  EXPECT_NE(result.out.find("#SBATCH --partition=short\n"), std::string::npos);
+  result = run_tait("submit '" + scene_ + "' -o '" + dir_->file("out") +
+                        "' --time-limit 1-02:00 --dry-run",
+                    dir_->path().string());
+  EXPECT_NE(result.out.find("--time-budget 84240"), std::string::npos) << result.out; // 26 h - 10%
+  // Errors: a time that is not Slurm's, a limit too short for the margin (exit 2); no sbatch on
+  // PATH (exit 1, naming it).
+  for (const char* bad : {"soon", "0", "0:20"}) {
+    result = run_tait("submit '" + scene_ + "' -o '" + dir_->file("out") + "' --time-limit " +
+                          std::string(bad),
+                      dir_->path().string());
+    EXPECT_EQ(result.status, 2) << bad;
+    EXPECT_NE(result.err.find("--time-limit"), std::string::npos) << result.err;
+  }
+  result = run_tait("submit '" + scene_ + "' -o '" + dir_->file("out") + "'", dir_->path().string(),
+                    "PATH=/nonexistent");
+  EXPECT_EQ(result.status, 1);
+  EXPECT_NE(result.err.find("'sbatch'"), std::string::npos) << result.err;
+}
+
+TEST_F(Cluster, MergedReportsEqualOneBatchAndRefuseMismatches) {
+  auto result = run_tait("simulate '" + scene_ + "' -o '" + dir_->file("run") + "' --quiet",
+                         dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  const std::string cache = dir_->file("run/cache"), common = " --kernel iso --format ply --quiet";
+  result = run_tait("reconstruct '" + cache + "' -o '" + dir_->file("one") + "'" + common,
+                    dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  // Three shards into one folder, each with its own report, merged out of order.
+  const char* shards[] = {"4:6", "0:1", "2:3"};
+  std::string reports;
+  for (int i = 0; i < 3; ++i) {
+    const std::string report = dir_->file("shard" + std::to_string(i) + ".json");
+    result = run_tait("reconstruct '" + cache + "' -o '" + dir_->file("many") + "' --frames " +
+                          shards[i] + " --report '" + report + "'" + common,
+                      dir_->path().string());
+    ASSERT_EQ(result.status, 0) << result.err;
+    reports += " '" + report + "'";
+  }
+  EXPECT_FALSE(fs::exists(dir_->file("many/report.json")));
+  const std::string merged = dir_->file("many/report.json");
+  result =
+      run_tait("merge-reports" + reports + " -o '" + merged + "' --quiet", dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  auto one = nlohmann::json::parse(test::slurp(dir_->file("one/report.json")));
+  auto many = nlohmann::json::parse(test::slurp(merged));
+  EXPECT_EQ(many["tasks"].size(), 3u);
+  // Equal apart from timings, thread counts, hosts, the tasks list and the output folder.
+  auto strip = [](nlohmann::json doc, const std::string& folder) {
+    for (const char* key : {"wall_seconds", "threads", "host", "tasks"})
+      doc.erase(key);
+    for (auto& frame : doc["frames"]) {
+      for (const char* key : {"wall_seconds", "seconds"})
+        frame.erase(key);
+      std::string output = frame["output"];
+      frame["output"] = output.substr(output.find(folder) + folder.size());
+    }
+    return doc;
+  };
+  EXPECT_EQ(strip(one, "/one/"), strip(many, "/many/"));
+  for (int f = 0; f < kTinyFrames; ++f) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%05d.ply", f);
+    EXPECT_EQ(test::slurp(dir_->file(std::string("one/") + name)),
+              test::slurp(dir_->file(std::string("many/") + name)))
+        << name;
+  }
+  // A shard with another kernel, or a frame twice, is refused naming the report and the key.
+  const std::string other = dir_->file("other.json");
+  result = run_tait("reconstruct '" + cache + "' -o '" + dir_->file("aniso") +
+                        "' --frames 0 --kernel aniso --format ply --quiet --report '" + other + "'",
+                    dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  result =
+      run_tait("merge-reports" + reports + " '" + other + "' -o '" + dir_->file("x.json") + "'",
+               dir_->path().string());
+  EXPECT_EQ(result.status, 2);
+  EXPECT_NE(result.err.find("other.json"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("\"kernel\""), std::string::npos) << result.err;
+  result = run_tait("merge-reports" + reports + reports + " -o '" + dir_->file("x.json") + "'",
+                    dir_->path().string());
+  EXPECT_EQ(result.status, 2);
+  EXPECT_NE(result.err.find("frame 4 is also in"), std::string::npos) << result.err;
+}
+
+} // namespace
+} // namespace tait

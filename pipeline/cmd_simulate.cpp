@@ -2,6 +2,7 @@
 // Runs the WCSPH solver (tait_sim) and writes OUT/cache/frame_%05d.vdb for every frame plus
 // OUT/cache/run.json (docs/architecture.md, "The contracts").
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -30,7 +31,8 @@ struct SimulateOptions {
 int run_simulate(const SimulateOptions& options) {
   const sim::Scene scene = sim::load_scene(options.scene);
   if (options.frames < 0) throw InputError("--frames: must not be negative");
-  if (options.time_budget < 0) throw InputError("--time-budget: must not be negative");
+  if (!std::isfinite(options.time_budget) || options.time_budget < 0)
+    throw InputError("--time-budget: must be a number of seconds, not negative");
   const auto threads_guard = limit_threads(options.common);
   const int threads = active_threads();
   Progress progress("simulate " + scene.name,

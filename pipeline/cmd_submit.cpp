@@ -12,6 +12,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <regex>
 #include <sstream>
@@ -35,6 +37,9 @@ constexpr double kBudgetMargin = 0.1;
 constexpr double kBudgetMinimumMargin = 30.0; // s
 // How often the simulation job looks for finished chunks to release (the watcher's poll).
 constexpr int kReleasePollSeconds = 5;
+// How long a meshing task waits for its frames to become visible on its node (shared file
+// systems cache directory listings).
+constexpr int kFrameVisibleSeconds = 300;
 
 struct SubmitOptions {
   CommonOptions common;
@@ -115,50 +120,85 @@ std::vector<Chunk> chunks(int total, int tasks) {
   return out;
 }
 
-std::string sbatch_header(const std::string& name, const std::string& log, int cpus,
-                          const SubmitOptions& options) {
+std::string sbatch_header(const std::string& name, int cpus, const SubmitOptions& options) {
   std::ostringstream h;
   h << "#!/bin/bash\n"
     << "#SBATCH --job-name=" << name << "\n"
-    << "#SBATCH --output=" << log << "\n"
     << "#SBATCH --cpus-per-task=" << cpus << "\n";
   if (!options.time_limit.empty()) h << "#SBATCH --time=" << options.time_limit << "\n";
   if (!options.partition.empty()) h << "#SBATCH --partition=" << options.partition << "\n";
   return h.str();
 }
 
+// Text safe inside a bash comment: printable ASCII only (a scene name is free text).
+std::string comment_text(const std::string& text) {
+  std::string out;
+  for (char c : text)
+    out += (c >= ' ' && c <= '~') ? c : '?';
+  return out;
+}
+
+// A number as bash and tait read it back exactly (17 significant digits when needed).
+std::string exact(double value) {
+  std::ostringstream o;
+  o << std::setprecision(17) << value;
+  return o.str();
+}
+
+// The slack the simulation job keeps for Slurm's warning signal: killed mid-frame there, it
+// still has a whole checkpoint, and releases and resubmits within these seconds.
+constexpr int kTermLeadSeconds = 15;
+
+struct Programs {
+  std::string sbatch, scontrol, scancel, squeue;
+};
+
 struct Scripts {
   std::string simulate, mesh, merge;
 };
 
 Scripts write_scripts(const SubmitOptions& options, const std::string& tait,
-                      const std::string& scene_path, const sim::Scene& scene, int total,
-                      const std::vector<Chunk>& ranges, double budget) {
+                      const std::string& scene_path, const sim::Scene& scene,
+                      const std::vector<Chunk>& ranges, double budget, const Programs& slurm_bin) {
   const fs::path out = fs::absolute(options.out);
   const fs::path slurm = out / "slurm";
   const std::string cache = (out / "cache").string();
   Scripts s;
 
   std::ostringstream mesh;
-  mesh << sbatch_header("tait-mesh", (slurm / "mesh-%a.log").string(), options.mesh_cpus, options)
-       << "#SBATCH --array=0-" << ranges.size() - 1 << "\n"
+  mesh << sbatch_header("tait-mesh", options.mesh_cpus, options) << "#SBATCH --array=0-"
+       << ranges.size() - 1 << "\n"
        << "# Meshing task i of " << ranges.size() << " (tait submit): submitted held; the "
        << "simulation job releases it once frames RANGES[i] are all in the cache.\n"
-       << "set -u\nRANGES=(";
+       << "set -u\nCACHE=" << quote(cache) << "\nRANGES=(";
   for (const Chunk& c : ranges)
     mesh << " " << c.first << ":" << c.last;
   mesh << " )\n"
-       << "exec " << quote(tait) << " reconstruct " << quote(cache) << " -o "
-       << quote((out / "mesh").string()) << " --frames \"${RANGES[$SLURM_ARRAY_TASK_ID]}\""
-       << " --kernel " << quote(scene.reconstruction.kernel) << " --voxel-size "
-       << scene.reconstruction.voxel_size << " --format " << quote(scene.reconstruction.format)
-       << " --report " << quote((slurm / "mesh-report-").string())
+       << "range=${RANGES[$SLURM_ARRAY_TASK_ID]}\n"
+       << "# On a shared file system this node may see the frames a little later than the\n"
+       << "# simulation's node did: wait for them, up to " << kFrameVisibleSeconds << " s.\n"
+       << "for ((waited = 0; ; waited += 2)); do\n"
+       << "  missing=\n"
+       << "  for ((f = ${range%:*}; f <= ${range#*:}; f++)); do\n"
+       << "    [ -e \"$CACHE/$(printf frame_%05d.vdb \"$f\")\" ] || { missing=$f; break; }\n"
+       << "  done\n"
+       << "  [ -z \"$missing\" ] && break\n"
+       << "  if [ \"$waited\" -ge " << kFrameVisibleSeconds << " ]; then\n"
+       << "    echo \"tait: frame $missing of $range is not in $CACHE\" >&2; exit 1\n"
+       << "  fi\n"
+       << "  sleep 2\n"
+       << "done\n"
+       << "exec " << quote(tait) << " reconstruct \"$CACHE\" -o " << quote((out / "mesh").string())
+       << " --frames \"$range\" --kernel " << quote(scene.reconstruction.kernel) << " --voxel-size "
+       << exact(scene.reconstruction.voxel_size) << " --format "
+       << quote(scene.reconstruction.format) << " --report "
+       << quote((slurm / "mesh-report-").string())
        << "\"$SLURM_ARRAY_TASK_ID\".json --threads \"${SLURM_CPUS_PER_TASK:-" << options.mesh_cpus
        << "}\" --quiet\n";
   s.mesh = mesh.str();
 
   std::ostringstream merge;
-  merge << sbatch_header("tait-merge", (slurm / "merge.log").string(), 1, options)
+  merge << sbatch_header("tait-merge", 1, options)
         << "# Joins the meshing tasks' reports into OUT/mesh/report.json (tait submit).\n"
         << "set -u\nexec " << quote(tait) << " merge-reports";
   for (std::size_t i = 0; i < ranges.size(); ++i)
@@ -167,48 +207,82 @@ Scripts write_scripts(const SubmitOptions& options, const std::string& tait,
   s.merge = merge.str();
 
   std::ostringstream sim;
-  sim << sbatch_header("tait-sim", (slurm / "simulate-%j.log").string(), options.sim_cpus, options)
-      << "# The simulation of " << scene.name << " (tait submit): one job of a chain. Each job\n"
-      << "# continues from the checkpoint (--resume) and stops at a frame boundary within its\n"
-      << "# budget (exit 75), then submits the next; a background watcher releases each held\n"
-      << "# meshing task (job $TAIT_MESH_JOB) once its frames are all written.\n"
+  sim << sbatch_header("tait-sim", options.sim_cpus, options);
+  if (!options.time_limit.empty()) sim << "#SBATCH --signal=B:TERM@" << kTermLeadSeconds << "\n";
+  sim << "# The simulation of " << comment_text(scene.name)
+      << " (tait submit): one job of a chain.\n"
+      << "# Each job continues from the checkpoint (--resume), stops at a frame boundary within\n"
+      << "# its budget (exit " << kExitNotFinished << ") and submits the next; a watcher "
+      << "releases each held meshing\n# task (array $TAIT_MESH_JOB) once its frames are all "
+      << "written. If the simulation fails, or\n# cannot go on, the meshing array is cancelled "
+      << "(and with it the merge).\n"
       << "set -u\n"
-      << "SLURM_DIR=" << quote(slurm.string()) << "\n"
-      << "FIRST=(";
+      << "SLURM_DIR=" << quote(slurm.string()) << "\nCACHE=" << quote(cache) << "\n"
+      << "SBATCH=" << quote(slurm_bin.sbatch) << "\nSCONTROL=" << quote(slurm_bin.scontrol)
+      << "\nSCANCEL=" << quote(slurm_bin.scancel) << "\nFIRST=(";
   for (const Chunk& c : ranges)
     sim << " " << c.first;
   sim << " )\nLAST=(";
   for (const Chunk& c : ranges)
     sim << " " << c.last;
   sim << " )\n"
-      << "release_ready() {\n"
-      << "  for i in \"${!FIRST[@]}\"; do\n"
-      << "    [ -e \"$SLURM_DIR/released-$i\" ] && continue\n"
-      << "    for ((f = FIRST[i]; f <= LAST[i]; f++)); do\n"
-      << "      [ -e " << quote(cache) << "/$(printf frame_%05d.vdb \"$f\") ] || continue 2\n"
-      << "    done\n"
-      << "    scontrol release \"${TAIT_MESH_JOB}_$i\" && touch \"$SLURM_DIR/released-$i\"\n"
+      << "marker() { echo \"$SLURM_DIR/released-$TAIT_MESH_JOB-$1\"; }\n"
+      << "chunk_written() {\n"
+      << "  for ((f = FIRST[$1]; f <= LAST[$1]; f++)); do\n"
+      << "    [ -e \"$CACHE/$(printf frame_%05d.vdb \"$f\")\" ] || return 1\n"
       << "  done\n"
+      << "}\n"
+      << "release_ready() {  # fails when a written chunk could not be released\n"
+      << "  local failed=0\n"
+      << "  for i in \"${!FIRST[@]}\"; do\n"
+      << "    [ -e \"$(marker \"$i\")\" ] && continue\n"
+      << "    chunk_written \"$i\" || continue\n"
+      << "    for try in 1 2 3; do\n"
+      << "      \"$SCONTROL\" release \"${TAIT_MESH_JOB}_$i\" && { touch \"$(marker \"$i\")\"; "
+         "break; }\n"
+      << "      sleep 2\n"
+      << "    done\n"
+      << "    [ -e \"$(marker \"$i\")\" ] || failed=1\n"
+      << "  done\n"
+      << "  return $failed\n"
+      << "}\n"
+      << "next_job() {\n"
+      << "  local next\n"
+      << "  next=$(\"$SBATCH\" --parsable --output=\"$SLURM_DIR/simulate-%j.log\" "
+      << "--export=ALL,TAIT_MESH_JOB=\"$TAIT_MESH_JOB\" \"$SLURM_DIR/simulate.sh\") || return 1\n"
+      << "  echo \"$next\" >> \"$SLURM_DIR/simulation-jobs\"\n"
+      << "}\n"
+      << "give_up() { \"$SCANCEL\" \"$TAIT_MESH_JOB\"; echo \"tait: $1; meshing cancelled\" >&2; "
+         "exit 1; }\n"
+      << "stamp() { stat -c %Y \"$CACHE/checkpoint.tait\" 2>/dev/null || echo none; }\n"
+      << "started=$(stamp)\n"
+      << "go_on() {  # after a clean stop: release what is written, continue in the next job\n"
+      << "  release_ready || give_up \"scontrol could not release a meshing task\"\n"
+      << "  next_job || give_up \"sbatch could not submit the next simulation job\"\n"
+      << "  exit 0\n"
+      << "}\n"
+      << "on_term() {  # Slurm's warning before the time limit: a frame overran the budget\n"
+      << "  kill -TERM \"$sim\" \"$watcher\" 2>/dev/null\n"
+      << "  wait \"$sim\" 2>/dev/null\n"
+      << "  [ \"$(stamp)\" != \"$started\" ] || give_up \"no frame finished within the job's "
+         "time limit\"\n"
+      << "  go_on\n"
       << "}\n"
       << "( while sleep " << kReleasePollSeconds << "; do release_ready; done ) &\n"
       << "watcher=$!\n"
       << quote(tait) << " simulate " << quote(scene_path) << " -o " << quote(out.string())
       << " --resume --threads \"${SLURM_CPUS_PER_TASK:-" << options.sim_cpus << "}\" --quiet";
   if (options.frames > 0) sim << " --frames " << options.frames;
-  if (budget > 0) sim << " --time-budget " << budget;
-  sim << "\nstatus=$?\n"
-      << "kill \"$watcher\" 2>/dev/null\nwait \"$watcher\" 2>/dev/null\nrelease_ready\n"
+  if (budget > 0) sim << " --time-budget " << exact(budget);
+  sim << " &\nsim=$!\ntrap on_term TERM\n"
+      << "wait \"$sim\"\nstatus=$?\n"
+      << "kill \"$watcher\" 2>/dev/null\nwait \"$watcher\" 2>/dev/null\n"
       << "case $status in\n"
-      << "  0) exit 0 ;;\n"
-      << "  " << kExitNotFinished << ")  # not finished: the next job of the chain resumes it\n"
-      << "    next=$(sbatch --parsable --export=ALL,TAIT_MESH_JOB=\"$TAIT_MESH_JOB\" "
-      << "\"$SLURM_DIR/simulate.sh\") || { scancel \"$TAIT_MESH_JOB\"; exit 1; }\n"
-      << "    echo \"$next\" >> \"$SLURM_DIR/simulation-jobs\"\n"
-      << "    exit 0 ;;\n"
-      << "  *) scancel \"$TAIT_MESH_JOB\"; exit $status ;;  # failed: no meshing, no merge\n"
+      << "  0) release_ready || give_up \"scontrol could not release a meshing task\"; exit 0 ;;\n"
+      << "  " << kExitNotFinished << ") go_on ;;  # not finished: the next job resumes it\n"
+      << "  *) \"$SCANCEL\" \"$TAIT_MESH_JOB\"; exit $status ;;  # failed: no meshing, no merge\n"
       << "esac\n";
   s.simulate = sim.str();
-  (void)total;
   return s;
 }
 
@@ -217,17 +291,49 @@ void write_script(const fs::path& path, const std::string& text) {
   ::chmod(path.c_str(), 0755);
 }
 
-// sbatch --parsable ARGS...; returns the job id (the part before any ";cluster").
+// sbatch --parsable ARGS...; returns the job id (the part before any ";cluster"). sbatch's own
+// words (stdout and stderr) go to `log` and into the error.
 std::string sbatch(const std::string& program, std::vector<std::string> args,
                    const std::string& log) {
   args.insert(args.begin(), {program, "--parsable"});
-  std::string output;
-  const int status = run_program(args, "", &output);
+  const int status = run_program(args, log, nullptr);
+  std::ifstream in(log);
+  std::string output((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  while (!output.empty() && (output.back() == '\n' || output.back() == ' '))
+    output.pop_back();
   const std::string id = output.substr(0, output.find_first_of(";\n"));
   if (status != 0 || id.empty() || id.find_first_not_of("0123456789") != std::string::npos)
     throw RunError("submit: sbatch failed (status " + std::to_string(status) + ") for " +
-                   args.back() + (output.empty() ? "" : ": " + output) + "; see " + log);
+                   args.back() + (output.empty() ? "" : ": " + output));
   return id;
+}
+
+// Job ids of an earlier submission into OUT (its submit.json and simulation chain).
+std::vector<std::string> earlier_jobs(const fs::path& slurm) {
+  std::vector<std::string> ids;
+  std::ifstream report(slurm / "submit.json");
+  if (report) {
+    try {
+      const nlohmann::json doc = nlohmann::json::parse(report);
+      for (const char* key : {"simulate", "mesh", "merge"})
+        if (doc.contains("jobs") && doc["jobs"].contains(key)) ids.push_back(doc["jobs"][key]);
+    } catch (const nlohmann::json::exception&) {
+    }
+  }
+  std::ifstream chain(slurm / "simulation-jobs");
+  for (std::string id; chain >> id;)
+    ids.push_back(id);
+  return ids;
+}
+
+// Options that become #SBATCH lines or bash words: no room for a newline or a quote there.
+void check_script_safe(const SubmitOptions& options, const fs::path& out) {
+  static const std::regex partition(R"([A-Za-z0-9_.,\-]+)");
+  if (!options.partition.empty() && !std::regex_match(options.partition, partition))
+    throw InputError("--partition: '" + options.partition + "' is not a Slurm partition name");
+  const std::string path = out.string();
+  if (path.find_first_of("\n\r%") != std::string::npos)
+    throw InputError("-o: " + path + " holds a newline or '%' (Slurm reads % in log names)");
 }
 
 int run_submit(const SubmitOptions& options) {
@@ -237,7 +343,8 @@ int run_submit(const SubmitOptions& options) {
   if (options.sim_cpus < 1 || options.mesh_cpus < 1)
     throw InputError("--sim-cpus and --mesh-cpus: must be at least 1");
   double budget = options.sim_time_budget;
-  if (budget < 0) throw InputError("--sim-time-budget: must not be negative");
+  if (!std::isfinite(budget) || budget < 0)
+    throw InputError("--sim-time-budget: must be a number of seconds, not negative");
   if (!options.time_limit.empty()) {
     const double limit = parse_time_limit(options.time_limit);
     if (budget == 0) budget = limit - std::max(kBudgetMargin * limit, kBudgetMinimumMargin);
@@ -246,6 +353,7 @@ int run_submit(const SubmitOptions& options) {
                        ": too short for the simulation's margin; give --sim-time-budget SECONDS");
   }
   const fs::path out = fs::absolute(options.out);
+  check_script_safe(options, out);
   const fs::path cache_dir = out / "cache";
   // Frames already in OUT/cache are only this run's when a checkpoint of it is there (a
   // resubmission resumes it; the solver refuses a checkpoint of another scene).
@@ -258,36 +366,73 @@ int run_submit(const SubmitOptions& options) {
   std::error_code ec;
   const std::string tait = fs::read_symlink("/proc/self/exe", ec).string();
   const std::string scene_path = fs::absolute(options.scene).string();
-  const Scripts scripts = write_scripts(options, tait, scene_path, scene, total, ranges, budget);
   const fs::path slurm = out / "slurm";
+  Programs bin{find_program("sbatch"), find_program("scontrol"), find_program("scancel"),
+               find_program("squeue")};
 
   if (options.dry_run) {
+    // Not installed here: the scripts name the programs as the nodes' PATH finds them.
+    if (bin.sbatch.empty()) bin.sbatch = "sbatch";
+    if (bin.scontrol.empty()) bin.scontrol = "scontrol";
+    if (bin.scancel.empty()) bin.scancel = "scancel";
+    const Scripts scripts = write_scripts(options, tait, scene_path, scene, ranges, budget, bin);
     std::cout << "# " << (slurm / "mesh.sh").string() << "\n"
               << scripts.mesh << "\n# " << (slurm / "merge.sh").string() << "\n"
               << scripts.merge << "\n# " << (slurm / "simulate.sh").string() << "\n"
               << scripts.simulate;
     return 0;
   }
-  const std::string program = find_program("sbatch");
-  if (program.empty())
-    throw RunError("submit: the program 'sbatch' is not installed (not on PATH); install "
-                   "Slurm's client (Debian's slurm-wlm; scripts/install-deps does)");
+  for (const auto& [name, path] :
+       {std::pair<const char*, const std::string*>{"sbatch", &bin.sbatch},
+        {"scontrol", &bin.scontrol},
+        {"scancel", &bin.scancel},
+        {"squeue", &bin.squeue}})
+    if (path->empty())
+      throw RunError(std::string("submit: the program '") + name +
+                     "' is not installed (not on PATH); install Slurm's client (Debian's "
+                     "slurm-wlm; scripts/install-deps does)");
+  // An earlier submission into OUT that is still queued or running would write the same cache.
+  if (const auto ids = earlier_jobs(slurm); !ids.empty()) {
+    std::string list;
+    for (const auto& id : ids)
+      list += (list.empty() ? "" : ",") + id;
+    std::string live;
+    run_program({bin.squeue, "-h", "-o", "%A", "-j", list}, "", &live);
+    if (live.find_first_of("0123456789") != std::string::npos)
+      throw InputError(out.string() +
+                       ": an earlier submission's jobs are still queued or "
+                       "running (" +
+                       list + "); wait for them or scancel them");
+  }
+  const Scripts scripts = write_scripts(options, tait, scene_path, scene, ranges, budget, bin);
   fs::create_directories(slurm);
   fs::create_directories(out / "mesh");
-  for (const auto& entry : fs::directory_iterator(slurm)) // a new chain: nothing released yet
-    if (entry.path().filename().string().rfind("released-", 0) == 0) fs::remove(entry.path());
   write_script(slurm / "mesh.sh", scripts.mesh);
   write_script(slurm / "merge.sh", scripts.merge);
   write_script(slurm / "simulate.sh", scripts.simulate);
-  const std::string log = (slurm / "submit.log").string();
+  const std::string log = (slurm / "sbatch.log").string();
 
-  const std::string mesh_job = sbatch(program, {"--hold", (slurm / "mesh.sh").string()}, log);
-  const std::string merge_job = sbatch(program,
-                                       {"--dependency=afterok:" + mesh_job,
-                                        "--kill-on-invalid-dep=yes", (slurm / "merge.sh").string()},
-                                       log);
-  const std::string sim_job = sbatch(
-      program, {"--export=ALL,TAIT_MESH_JOB=" + mesh_job, (slurm / "simulate.sh").string()}, log);
+  // Submitted in this order so the simulation knows the array it releases; if a later sbatch
+  // fails, the jobs already queued are cancelled (nothing is left held forever).
+  std::vector<std::string> submitted;
+  auto submit = [&](std::vector<std::string> args) {
+    try {
+      submitted.push_back(sbatch(bin.sbatch, std::move(args), log));
+    } catch (...) {
+      for (const std::string& id : submitted)
+        run_program({bin.scancel, id}, "", nullptr);
+      throw;
+    }
+    return submitted.back();
+  };
+  const std::string mesh_job = submit(
+      {"--hold", "--output=" + (slurm / "mesh-%a.log").string(), (slurm / "mesh.sh").string()});
+  const std::string merge_job =
+      submit({"--dependency=afterok:" + mesh_job, "--kill-on-invalid-dep=yes",
+              "--output=" + (slurm / "merge.log").string(), (slurm / "merge.sh").string()});
+  const std::string sim_job = submit({"--export=ALL,TAIT_MESH_JOB=" + mesh_job,
+                                      "--output=" + (slurm / "simulate-%j.log").string(),
+                                      (slurm / "simulate.sh").string()});
   write_file_atomically((slurm / "simulation-jobs").string(), sim_job + "\n");
 
   nlohmann::json report;

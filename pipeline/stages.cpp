@@ -101,17 +101,21 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
     settings.resume = std::move(point);
   }
   if (time_budget > 0) {
-    // The next frame is expected to take up to kBudgetSafety times the slowest of the last
-    // kBudgetWindow frames (frames slow down when a splash starts); stop before it when that
-    // would overrun the budget. The frame just written has its checkpoint already.
+    // A frame's cost is the time between two stop checks: the solver's steps and the frame
+    // and checkpoint writes. The next frame is expected to cost up to kBudgetSafety times the
+    // most of the last kBudgetWindow (frames slow down when a splash starts); stop before it
+    // when that would overrun the budget. The frame just written has its checkpoint already.
     std::vector<double> recent;
-    settings.stop_after = [&, recent](const sim::FrameRecord& record) mutable {
+    double last_check = 0.0;
+    settings.stop_after = [&, recent, last_check](const sim::FrameRecord&) mutable {
       constexpr std::size_t kBudgetWindow = 3;
       constexpr double kBudgetSafety = 1.5;
-      recent.push_back(record.wall_seconds);
+      const double now = seconds_since(start);
+      recent.push_back(now - last_check);
+      last_check = now;
       if (recent.size() > kBudgetWindow) recent.erase(recent.begin());
       const double next = kBudgetSafety * *std::max_element(recent.begin(), recent.end());
-      return seconds_since(start) + next > time_budget;
+      return now + next > time_budget;
     };
   }
   settings.on_warning = [&](const std::string& message) {

@@ -28,7 +28,7 @@ add_dependencies(test_cluster tait)
 target_include_directories(test_cluster PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
 
 # tait submit on a real single-node Slurm the test starts itself (label slurm; in the default
-# run and CI, skipped with one line (exit 77) where the daemons cannot start). About a minute.
+# run and CI, skipped with one line (exit 77) where the daemons cannot start). About 1.5 minutes.
 add_test(NAME slurm.submit
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_slurm.py --tait $<TARGET_FILE:tait>
     --source-dir ${PROJECT_SOURCE_DIR} --work ${PROJECT_BINARY_DIR}/tests/slurm_submit)

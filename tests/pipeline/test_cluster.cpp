@@ -3,8 +3,12 @@
 // Slurm test is test_slurm.py (ctest label slurm).
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
+#include <cstdlib>
 #include <regex>
 #include <set>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -119,13 +123,14 @@ TEST_F(Cluster, SubmitDryRunShardsEveryFrameOnceAndBudgetsWithinTheLimit) {
                              "' --time-limit 10 --partition short --dry-run",
                          dir_->path().string());
   ASSERT_EQ(result.status, 0) << result.err;
-  EXPECT_NE(result.out.find("--time-budget 540"), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("--time-budget 540 &\n"), std::string::npos) << result.out;
   EXPECT_NE(result.out.find("#SBATCH --time=10\n"), std::string::npos);
   EXPECT_NE(result.out.find("#SBATCH --partition=short\n"), std::string::npos);
   result = run_tait("submit '" + scene_ + "' -o '" + dir_->file("out") +
                         "' --time-limit 1-02:00 --dry-run",
                     dir_->path().string());
-  EXPECT_NE(result.out.find("--time-budget 84240"), std::string::npos) << result.out; // 26 h - 10%
+  EXPECT_NE(result.out.find("--time-budget 84240 &\n"), std::string::npos)
+      << result.out; // 26 h - 10%
   // Errors: a time that is not Slurm's, a limit too short for the margin (exit 2); no sbatch on
   // PATH (exit 1, naming it).
   for (const char* bad : {"soon", "0", "0:20"}) {
@@ -139,6 +144,136 @@ TEST_F(Cluster, SubmitDryRunShardsEveryFrameOnceAndBudgetsWithinTheLimit) {
                     "PATH=/nonexistent");
   EXPECT_EQ(result.status, 1);
   EXPECT_NE(result.err.find("'sbatch'"), std::string::npos) << result.err;
+}
+
+// Runs a bash command line in `dir` (stdin from /dev/null); returns its exit status.
+int run_shell(const std::string& command, const fs::path& dir) {
+  const std::string line = "cd '" + dir.string() + "' && " + command + " < /dev/null > '" +
+                           (dir / ".shell.log").string() + "' 2>&1";
+  const int raw = std::system(line.c_str());
+  return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+}
+
+// Stand-ins for sbatch, scontrol, scancel and squeue: each appends its arguments to `calls`;
+// sbatch prints the next job id (from 101), squeue prints the file `live` when there is one.
+void write_stub_slurm(const fs::path& bin) {
+  fs::create_directories(bin);
+  const std::string log = "echo \"$(basename \"$0\") $*\" >> \"$(dirname \"$0\")/calls\"\n";
+  write_file_atomically((bin / "sbatch").string(),
+                        "#!/bin/bash\nd=$(dirname \"$0\")\nn=$(( $(cat \"$d/next\" 2>/dev/null "
+                        "|| echo 100) + 1 ))\necho $n > \"$d/next\"\n" +
+                            log + "echo $n\n");
+  for (const char* name : {"scontrol", "scancel"})
+    write_file_atomically((bin / name).string(), "#!/bin/bash\n" + log);
+  write_file_atomically((bin / "squeue").string(),
+                        "#!/bin/bash\ncat \"$(dirname \"$0\")/live\" 2>/dev/null\ntrue\n");
+  for (const char* name : {"sbatch", "scontrol", "scancel", "squeue"})
+    fs::permissions(bin / name, fs::perms::owner_all);
+}
+
+std::vector<std::string> lines_of(const std::string& path) {
+  std::vector<std::string> out;
+  std::istringstream in(test::slurp(path));
+  for (std::string line; std::getline(in, line);)
+    out.push_back(line);
+  return out;
+}
+
+TEST_F(Cluster, SubmittedScriptsRunTheChainAgainstStandInSlurmCommands) {
+  // The job scripts run as Slurm would run them, one after another, with stand-ins for the Slurm
+  // commands: the chain advances one frame per job, each meshing chunk is released exactly once
+  // when its frames exist, and the outputs equal tait run's. OUT has a space and a quote in it.
+  const fs::path bin = dir_->path() / "bin";
+  write_stub_slurm(bin);
+  const std::string path = "PATH='" + bin.string() + "':\"$PATH\"";
+  const std::string out = dir_->file("run one's");
+  auto quoted = [](const std::string& p) { // bash single quotes
+    std::string q = "'";
+    for (char c : p)
+      q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+  };
+  ASSERT_EQ(run_shell(path + " " + TAIT_BINARY_DIR + "/bin/tait submit " + quoted(scene_) + " -o " +
+                          quoted(out) + " --tasks 3 --sim-time-budget 1e-6 --quiet",
+                      dir_->path()),
+            0)
+      << test::slurp((dir_->path() / ".shell.log").string());
+  // mesh array 101 (held), merge 102, simulation 103
+  auto calls = lines_of((bin / "calls").string());
+  ASSERT_EQ(calls.size(), 3u);
+  EXPECT_NE(calls[0].find("--hold"), std::string::npos) << calls[0];
+  EXPECT_NE(calls[1].find("--dependency=afterok:101"), std::string::npos) << calls[1];
+  EXPECT_NE(calls[2].find("TAIT_MESH_JOB=101"), std::string::npos) << calls[2];
+  for (const char* script : {"mesh.sh", "merge.sh", "simulate.sh"})
+    EXPECT_EQ(run_shell("bash -n " + quoted(out + "/slurm/" + script), dir_->path()), 0) << script;
+
+  const std::string job_env = "TAIT_MESH_JOB=101 SLURM_CPUS_PER_TASK=1 " + path;
+  int jobs = 0;
+  for (std::size_t submitted = 1; jobs < 3 * kTinyFrames; ++jobs) {
+    ASSERT_EQ(run_shell(job_env + " bash " + quoted(out + "/slurm/simulate.sh"), dir_->path()), 0)
+        << test::slurp((dir_->path() / ".shell.log").string());
+    std::size_t now = 0;
+    for (const auto& line : lines_of((bin / "calls").string()))
+      now += line.rfind("sbatch", 0) == 0 && line.find("simulate.sh") != std::string::npos;
+    if (now == submitted) break; // no next job: the chain is done
+    submitted = now;
+  }
+  EXPECT_EQ(jobs + 1, kTinyFrames) << "one frame per job";
+  std::vector<std::string> releases;
+  for (const auto& line : lines_of((bin / "calls").string())) {
+    EXPECT_EQ(line.rfind("scancel", 0), std::string::npos) << line;
+    if (line.rfind("scontrol", 0) == 0) releases.push_back(line);
+  }
+  EXPECT_EQ(releases, (std::vector<std::string>{"scontrol release 101_0", "scontrol release 101_1",
+                                                "scontrol release 101_2"}));
+  EXPECT_EQ(lines_of(out + "/slurm/simulation-jobs").size(), static_cast<std::size_t>(kTinyFrames));
+  for (int task = 0; task < 3; ++task)
+    ASSERT_EQ(run_shell("SLURM_ARRAY_TASK_ID=" + std::to_string(task) + " bash " +
+                            quoted(out + "/slurm/mesh.sh"),
+                        dir_->path()),
+              0)
+        << test::slurp((dir_->path() / ".shell.log").string());
+  ASSERT_EQ(run_shell("bash " + quoted(out + "/slurm/merge.sh"), dir_->path()), 0);
+  const auto merged = nlohmann::json::parse(test::slurp(out + "/mesh/report.json"));
+  EXPECT_EQ(merged["frames"].size(), static_cast<std::size_t>(kTinyFrames));
+  EXPECT_EQ(merged["tasks"].size(), 3u);
+  const std::string local = dir_->file("local");
+  auto result = run_tait("run '" + scene_ + "' -o '" + local + "' --quiet", dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  for (const char* sub : {"cache", "mesh"})
+    for (const auto& entry : fs::directory_iterator(local + "/" + sub)) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind("frame_", 0) != 0) continue;
+      EXPECT_EQ(test::slurp(entry.path().string()), test::slurp(out + "/" + sub + "/" + name))
+          << sub << "/" << name;
+    }
+
+  // A simulation that fails (a damaged checkpoint) cancels the meshing array, releases nothing.
+  const std::string broken = dir_->file("broken");
+  fs::remove(bin / "calls");
+  ASSERT_EQ(run_shell(path + " " + TAIT_BINARY_DIR + "/bin/tait submit " + quoted(scene_) + " -o " +
+                          quoted(broken) + " --tasks 2 --quiet",
+                      dir_->path()),
+            0);
+  fs::create_directories(broken + "/cache");
+  write_file_atomically(broken + "/cache/checkpoint.tait", "not a checkpoint\n");
+  EXPECT_EQ(
+      run_shell("TAIT_MESH_JOB=104 " + path + " bash " + quoted(broken + "/slurm/simulate.sh"),
+                dir_->path()),
+      2);
+  calls = lines_of((bin / "calls").string());
+  ASSERT_FALSE(calls.empty());
+  EXPECT_EQ(calls.back(), "scancel 104");
+  for (const auto& line : calls)
+    EXPECT_EQ(line.rfind("scontrol", 0), std::string::npos) << line;
+  // Submitting again into an OUT whose jobs are still queued is refused, naming them.
+  write_file_atomically((bin / "live").string(), "106\n");
+  ASSERT_EQ(run_shell(path + " " + TAIT_BINARY_DIR + "/bin/tait submit " + quoted(scene_) + " -o " +
+                          quoted(broken) + " --tasks 2",
+                      dir_->path()),
+            2);
+  EXPECT_NE(test::slurp((dir_->path() / ".shell.log").string()).find("still queued or running"),
+            std::string::npos);
 }
 
 TEST_F(Cluster, MergedReportsEqualOneBatchAndRefuseMismatches) {

@@ -7,8 +7,8 @@
 # outputs with `tait run` on one machine: caches and meshes byte for byte, the merged report
 # apart from timings, thread counts and host names. Stops every daemon it started (by their pid
 # files) whatever happens. Installs nothing: scripts/install-deps brings slurm-wlm and munge.
-# Exits 77 (ctest: skipped) with one line when it cannot start the daemons (not root, or Slurm
-# missing).
+# Exits 77 (ctest: skipped) with one line when it cannot start the daemons (not root, Slurm
+# missing, or a daemon that does not come up: the line names it and its log).
 import argparse
 import json
 import os
@@ -144,23 +144,39 @@ def wait_for(condition, seconds, what):
     raise SystemExit(f"FAIL: {what} within {seconds} s")
 
 
+def start(cmd, log):
+    """Starts a daemon; one that will not start means this machine cannot host the test cluster."""
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if done.returncode != 0:
+        stop_daemons()
+        print(f"SKIP: {os.path.basename(cmd[0])} did not start (status {done.returncode}: "
+              f"{(done.stderr or done.stdout).strip()[:200]}; log {log})")
+        sys.exit(77)
+
+
 try:
-    run([program("munged"), "--key-file=" + key, "--socket=" + socket_path, "--force",
-         "--pid-file=" + pid_files[2], "--log-file=" + os.path.join(cluster, "munge", "munged.log"),
-         "--seed-file=" + os.path.join(cluster, "munge", "seed")])
-    run([program("slurmctld"), "-f", conf])
-    run([program("slurmd"), "-f", conf])
+    start([program("munged"), "--key-file=" + key, "--socket=" + socket_path, "--force",
+           "--pid-file=" + pid_files[2], "--log-file=" + os.path.join(cluster, "munge", "munged.log"),
+           "--seed-file=" + os.path.join(cluster, "munge", "seed")], os.path.join(cluster, "munge", "munged.log"))
+    start([program("slurmctld"), "-f", conf], os.path.join(cluster, "log", "slurmctld.log"))
+    start([program("slurmd"), "-f", conf], os.path.join(cluster, "log", "slurmd.log"))
 
     def node_idle():
         done = subprocess.run([program("sinfo"), "-h", "-o", "%T"], env=env, capture_output=True, text=True)
         return done.returncode == 0 and "idle" in done.stdout
 
-    wait_for(node_idle, 60, "the node comes up idle")
+    deadline = time.monotonic() + 60
+    while not node_idle():
+        if time.monotonic() > deadline:
+            stop_daemons()
+            print(f"SKIP: the Slurm node did not come up idle within 60 s (logs in {cluster}/log)")
+            sys.exit(77)
+        time.sleep(1)
 
     scene = os.path.join(args.source_dir, "data/scenes/corner_dam_break_preview.json")
     out = os.path.join(work, "submitted")
     started = time.monotonic()
-    # A budget of 8 s per simulation job: about 24 frames need three or four jobs in the chain.
+    # A budget of 8 s per simulation job: 24 frames take several jobs (6 on the 2-core machine).
     done = run([args.tait, "submit", scene, "-o", out, "--tasks", "3", "--frames", str(args.frames),
                 "--time-limit", "10", "--sim-time-budget", "8", "--quiet"])
     sim_job, mesh_job, merge_job = done.stdout.split()

@@ -3,8 +3,11 @@
 // Slurm test is test_slurm.py (ctest label slurm).
 #include <gtest/gtest.h>
 
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <regex>
 #include <set>
@@ -14,6 +17,7 @@
 
 #include "run_command.h"
 #include "tait/atomic_file.h"
+#include "tait/cache/frame.h"
 #include "test_support.h"
 #include "tiny_scene.h"
 
@@ -274,6 +278,60 @@ TEST_F(Cluster, SubmittedScriptsRunTheChainAgainstStandInSlurmCommands) {
             2);
   EXPECT_NE(test::slurp((dir_->path() / ".shell.log").string()).find("still queued or running"),
             std::string::npos);
+}
+
+TEST_F(Cluster, AJobWarnedBeforeItsLimitContinuesInTheNextJob) {
+  // Slurm's warning before the time limit (--signal=B:TERM) arrives while a frame is running:
+  // the job stops the solver, releases what is written, submits the next job and exits 0; the
+  // next job resumes from the checkpoint and the cache equals an uninterrupted run's.
+  const fs::path bin = dir_->path() / "bin";
+  write_stub_slurm(bin);
+  const std::string path = "PATH='" + bin.string() + "':\"$PATH\"";
+  const std::string scene =
+      std::string(TAIT_SOURCE_DIR) + "/data/scenes/corner_dam_break_preview.json";
+  const std::string out = dir_->file("warned"), whole = dir_->file("whole");
+  ASSERT_EQ(run_shell(path + " " + TAIT_BINARY_DIR + "/bin/tait submit '" + scene + "' -o '" + out +
+                          "' --tasks 2 --frames 5 --time-limit 10 --quiet",
+                      dir_->path()),
+            0);
+  EXPECT_NE(test::slurp(out + "/slurm/simulate.sh").find("#SBATCH --signal=B:TERM@"),
+            std::string::npos);
+  const std::string pid_file = dir_->file("job.pid");
+  ASSERT_EQ(run_shell("(TAIT_MESH_JOB=101 SLURM_CPUS_PER_TASK=2 " + path + " bash '" + out +
+                          "/slurm/simulate.sh' > '" + dir_->file("job.log") +
+                          "' 2>&1 & echo $! > '" + pid_file + "')",
+                      dir_->path()),
+            0);
+  const pid_t job = std::stoi(test::slurp(pid_file));
+  // Warned once frame 2 is written (the preview scene takes about a second a frame here).
+  for (int i = 0; i < 600 && !fs::exists(out + "/cache/frame_00002.vdb"); ++i)
+    ::usleep(100000);
+  ASSERT_TRUE(fs::exists(out + "/cache/frame_00002.vdb"));
+  ASSERT_EQ(::kill(job, SIGTERM), 0);
+  for (int i = 0; i < 600 && fs::exists("/proc/" + std::to_string(job)); ++i)
+    ::usleep(100000);
+  ASSERT_FALSE(fs::exists("/proc/" + std::to_string(job))) << "the warned job did not end";
+  EXPECT_EQ(test::slurp(dir_->file("job.log")).find("meshing cancelled"), std::string::npos)
+      << test::slurp(dir_->file("job.log"));
+  const auto calls = lines_of((bin / "calls").string());
+  ASSERT_FALSE(calls.empty());
+  EXPECT_EQ(calls.back().rfind("sbatch", 0), 0u) << calls.back();
+  EXPECT_NE(calls.back().find("simulate.sh"), std::string::npos) << "no next job: " << calls.back();
+  EXPECT_LT(cache::list_frames(out + "/cache").size(), 5u) << "the warning came too late to test";
+  // Frames 0..2 (the first chunk) were written before the warning: released on the way out.
+  EXPECT_NE(std::find(calls.begin(), calls.end(), "scontrol release 101_0"), calls.end());
+  // The next job of the chain finishes the run.
+  ASSERT_EQ(run_shell("TAIT_MESH_JOB=101 SLURM_CPUS_PER_TASK=2 " + path + " bash '" + out +
+                          "/slurm/simulate.sh'",
+                      dir_->path()),
+            0)
+      << test::slurp((dir_->path() / ".shell.log").string());
+  auto result = run_tait("simulate '" + scene + "' -o '" + whole + "' --frames 5 --quiet",
+                         dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  ASSERT_EQ(vdb_files(out + "/cache"), vdb_files(whole + "/cache"));
+  for (const auto& name : vdb_files(whole + "/cache"))
+    EXPECT_EQ(test::slurp(whole + "/cache/" + name), test::slurp(out + "/cache/" + name)) << name;
 }
 
 TEST_F(Cluster, MergedReportsEqualOneBatchAndRefuseMismatches) {

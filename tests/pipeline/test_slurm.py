@@ -198,6 +198,11 @@ try:
     check(len(chain) >= 2, f"the simulation ran as one job ({chain}); the budget should have chained it")
     run_json = json.load(open(os.path.join(out, "cache", "run.json")))
     check(run_json["finished"] and run_json.get("resumed_after_frame", -1) >= 0, "the chain's last job finished a resumed run")
+    # Meshing started before the simulation ended: the first chunk's task finished (between two
+    # jobs of the chain, on this one node) before the last job wrote the final run.json.
+    first_chunk = os.path.getmtime(os.path.join(out, "slurm", "mesh-report-0.json"))
+    check(first_chunk < os.path.getmtime(os.path.join(out, "cache", "run.json")),
+          "the first meshing task only finished after the whole simulation")
 
     local = os.path.join(work, "local")
     started = time.monotonic()

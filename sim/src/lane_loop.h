@@ -26,18 +26,23 @@ namespace tait::sim {
 /// block.
 template <typename Real> inline constexpr int kLanes = static_cast<int>(32 / sizeof(Real));
 
-/// Per-lane partial sums of one particle (zeroed), and their sum in the fixed lane order.
-template <typename Real> struct LaneSums {
-  alignas(64) Real lane[kLanes<Real>] = {};
+/// `Width` partial sums of one particle (zeroed), kept apart so a loop's additions do not wait
+/// on each other, and their total in the fixed lane order (so results do not depend on timing).
+template <typename Real, int Width, std::size_t Align = alignof(Real)> struct PartialSums {
+  alignas(Align) Real lane[Width] = {};
   Real sum() const {
     Real s = 0;
-    for (int l = 0; l < kLanes<Real>; ++l)
+    for (int l = 0; l < Width; ++l)
       s += lane[l];
     return s;
   }
 };
-/// Three LaneSums: the partial sums of a vector quantity.
-template <typename Real> struct LaneSums3 { LaneSums<Real> x, y, z; };
+/// Three PartialSums: the partial sums of a vector quantity.
+template <class Sums> struct PartialSums3 { Sums x, y, z; };
+
+/// One partial sum per lane of the grid loop's blocks.
+template <typename Real> using LaneSums = PartialSums<Real, kLanes<Real>, 64>;
+template <typename Real> using LaneSums3 = PartialSums3<LaneSums<Real>>;
 
 /// One candidate pair as a lane sees it: the offset x_i - x_j, its square and length, the
 /// candidate's sorted index, and whether the lane holds a candidate at all (false: padding past

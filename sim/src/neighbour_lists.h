@@ -251,17 +251,8 @@ template <typename T> struct PairWeights {
 /// one chain, whose additions wait on each other).
 inline constexpr int kListChains = 4;
 /// The kListChains partial sums of a listed loop (one per chain), and their total.
-template <typename Real> struct ChainSums {
-  Real lane[kListChains] = {};
-  Real sum() const {
-    Real s = 0;
-    for (int l = 0; l < kListChains; ++l)
-      s += lane[l];
-    return s;
-  }
-};
-/// Three ChainSums: the partial sums of a vector quantity.
-template <typename Real> struct ChainSums3 { ChainSums<Real> x, y, z; };
+template <typename Real> using ChainSums = PartialSums<Real, kListChains>;
+template <typename Real> using ChainSums3 = PartialSums3<ChainSums<Real>>;
 
 namespace detail {
 

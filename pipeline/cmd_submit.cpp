@@ -7,7 +7,6 @@
 // chunk, so meshing starts while the solver runs on); and a merge job, after the whole array,
 // that joins the tasks' reports into OUT/mesh/report.json. Slurm does all the scheduling.
 #include <sys/stat.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -86,21 +85,6 @@ std::string quote(const std::string& word) {
   return out + "'";
 }
 
-std::string find_program(const std::string& name) {
-  if (const char* path = std::getenv("PATH")) {
-    std::stringstream dirs(path);
-    std::string dir;
-    while (std::getline(dirs, dir, ':')) {
-      const fs::path candidate = fs::path(dir) / name;
-      std::error_code ec;
-      if (!dir.empty() && fs::is_regular_file(candidate, ec) &&
-          access(candidate.c_str(), X_OK) == 0)
-        return candidate.string();
-    }
-  }
-  return {};
-}
-
 struct Chunk {
   int first = 0;
   int last = 0;
@@ -157,21 +141,27 @@ struct Scripts {
   std::string simulate, mesh, merge;
 };
 
-Scripts write_scripts(const SubmitOptions& options, const std::string& tait,
-                      const std::string& scene_path, const sim::Scene& scene,
-                      const std::vector<Chunk>& ranges, double budget, const Programs& slurm_bin) {
-  const fs::path out = fs::absolute(options.out);
-  const fs::path slurm = out / "slurm";
-  const std::string cache = (out / "cache").string();
-  Scripts s;
+// What the three job scripts are written from.
+struct ScriptContext {
+  const SubmitOptions& options;
+  const sim::Scene& scene;
+  const std::vector<Chunk>& ranges;
+  const Programs& slurm_bin;
+  std::string tait, scene_path;
+  double budget;
+  fs::path out, slurm;
+  std::string cache;
+};
 
+// The meshing array: task i meshes RANGES[i] once its frames are visible.
+std::string mesh_script(const ScriptContext& c) {
   std::ostringstream mesh;
-  mesh << sbatch_header("tait-mesh", options.mesh_cpus, options) << "#SBATCH --array=0-"
-       << ranges.size() - 1 << "\n"
-       << "# Meshing task i of " << ranges.size() << " (tait submit): submitted held; the "
+  mesh << sbatch_header("tait-mesh", c.options.mesh_cpus, c.options) << "#SBATCH --array=0-"
+       << c.ranges.size() - 1 << "\n"
+       << "# Meshing task i of " << c.ranges.size() << " (tait submit): submitted held; the "
        << "simulation job releases it once frames RANGES[i] are all in the cache.\n"
-       << "set -u\nCACHE=" << quote(cache) << "\nRANGES=(";
-  for (const Chunk& c : ranges)
+       << "set -u\nCACHE=" << quote(c.cache) << "\nRANGES=(";
+  for (const Chunk& c : c.ranges)
     mesh << " " << c.first << ":" << c.last;
   mesh << " )\n"
        << "range=${RANGES[$SLURM_ARRAY_TASK_ID]}\n"
@@ -188,28 +178,35 @@ Scripts write_scripts(const SubmitOptions& options, const std::string& tait,
        << "  fi\n"
        << "  sleep 2\n"
        << "done\n"
-       << "exec " << quote(tait) << " reconstruct \"$CACHE\" -o " << quote((out / "mesh").string())
-       << " --frames \"$range\" --kernel " << quote(scene.reconstruction.kernel) << " --voxel-size "
-       << exact(scene.reconstruction.voxel_size) << " --format "
-       << quote(scene.reconstruction.format) << " --report "
-       << quote((slurm / "mesh-report-").string())
-       << "\"$SLURM_ARRAY_TASK_ID\".json --threads \"${SLURM_CPUS_PER_TASK:-" << options.mesh_cpus
+       << "exec " << quote(c.tait) << " reconstruct \"$CACHE\" -o "
+       << quote((c.out / "mesh").string()) << " --frames \"$range\" --kernel "
+       << quote(c.scene.reconstruction.kernel) << " --voxel-size "
+       << exact(c.scene.reconstruction.voxel_size) << " --format "
+       << quote(c.scene.reconstruction.format) << " --report "
+       << quote((c.slurm / "mesh-report-").string())
+       << "\"$SLURM_ARRAY_TASK_ID\".json --threads \"${SLURM_CPUS_PER_TASK:-" << c.options.mesh_cpus
        << "}\" --quiet\n";
-  s.mesh = mesh.str();
+  return mesh.str();
+}
 
+// The merge: the tasks' reports into OUT/mesh/report.json.
+std::string merge_script(const ScriptContext& c) {
   std::ostringstream merge;
-  merge << sbatch_header("tait-merge", 1, options)
+  merge << sbatch_header("tait-merge", 1, c.options)
         << "# Joins the meshing tasks' reports into OUT/mesh/report.json (tait submit).\n"
-        << "set -u\nexec " << quote(tait) << " merge-reports";
-  for (std::size_t i = 0; i < ranges.size(); ++i)
-    merge << " " << quote((slurm / ("mesh-report-" + std::to_string(i) + ".json")).string());
-  merge << " -o " << quote((out / "mesh" / "report.json").string()) << " --quiet\n";
-  s.merge = merge.str();
+        << "set -u\nexec " << quote(c.tait) << " merge-reports";
+  for (std::size_t i = 0; i < c.ranges.size(); ++i)
+    merge << " " << quote((c.slurm / ("mesh-report-" + std::to_string(i) + ".json")).string());
+  merge << " -o " << quote((c.out / "mesh" / "report.json").string()) << " --quiet\n";
+  return merge.str();
+}
 
+// One job of the simulation chain, with the watcher that releases the meshing chunks.
+std::string simulate_script(const ScriptContext& c) {
   std::ostringstream sim;
-  sim << sbatch_header("tait-sim", options.sim_cpus, options);
-  if (!options.time_limit.empty()) sim << "#SBATCH --signal=B:TERM@" << kTermLeadSeconds << "\n";
-  sim << "# The simulation of " << comment_text(scene.name)
+  sim << sbatch_header("tait-sim", c.options.sim_cpus, c.options);
+  if (!c.options.time_limit.empty()) sim << "#SBATCH --signal=B:TERM@" << kTermLeadSeconds << "\n";
+  sim << "# The simulation of " << comment_text(c.scene.name)
       << " (tait submit): one job of a chain.\n"
       << "# Each job continues from the checkpoint (--resume), stops at a frame boundary within\n"
       << "# its budget (exit " << kExitNotFinished << ") and submits the next; a watcher "
@@ -217,13 +214,13 @@ Scripts write_scripts(const SubmitOptions& options, const std::string& tait,
       << "written. If the simulation fails, or\n# cannot go on, the meshing array is cancelled "
       << "(and with it the merge).\n"
       << "set -u\n"
-      << "SLURM_DIR=" << quote(slurm.string()) << "\nCACHE=" << quote(cache) << "\n"
-      << "SBATCH=" << quote(slurm_bin.sbatch) << "\nSCONTROL=" << quote(slurm_bin.scontrol)
-      << "\nSCANCEL=" << quote(slurm_bin.scancel) << "\nFIRST=(";
-  for (const Chunk& c : ranges)
+      << "SLURM_DIR=" << quote(c.slurm.string()) << "\nCACHE=" << quote(c.cache) << "\n"
+      << "SBATCH=" << quote(c.slurm_bin.sbatch) << "\nSCONTROL=" << quote(c.slurm_bin.scontrol)
+      << "\nSCANCEL=" << quote(c.slurm_bin.scancel) << "\nFIRST=(";
+  for (const Chunk& c : c.ranges)
     sim << " " << c.first;
   sim << " )\nLAST=(";
-  for (const Chunk& c : ranges)
+  for (const Chunk& c : c.ranges)
     sim << " " << c.last;
   sim << " )\n"
       << "marker() { echo \"$SLURM_DIR/released-$TAIT_MESH_JOB-$1\"; }\n"
@@ -270,10 +267,10 @@ Scripts write_scripts(const SubmitOptions& options, const std::string& tait,
       << "}\n"
       << "( while sleep " << kReleasePollSeconds << "; do release_ready; done ) &\n"
       << "watcher=$!\n"
-      << quote(tait) << " simulate " << quote(scene_path) << " -o " << quote(out.string())
-      << " --resume --threads \"${SLURM_CPUS_PER_TASK:-" << options.sim_cpus << "}\" --quiet";
-  if (options.frames > 0) sim << " --frames " << options.frames;
-  if (budget > 0) sim << " --time-budget " << exact(budget);
+      << quote(c.tait) << " simulate " << quote(c.scene_path) << " -o " << quote(c.out.string())
+      << " --resume --threads \"${SLURM_CPUS_PER_TASK:-" << c.options.sim_cpus << "}\" --quiet";
+  if (c.options.frames > 0) sim << " --frames " << c.options.frames;
+  if (c.budget > 0) sim << " --time-budget " << exact(c.budget);
   sim << " &\nsim=$!\ntrap on_term TERM\n"
       << "wait \"$sim\"\nstatus=$?\n"
       << "kill \"$watcher\" 2>/dev/null\nwait \"$watcher\" 2>/dev/null\n"
@@ -282,8 +279,11 @@ Scripts write_scripts(const SubmitOptions& options, const std::string& tait,
       << "  " << kExitNotFinished << ") go_on ;;  # not finished: the next job resumes it\n"
       << "  *) \"$SCANCEL\" \"$TAIT_MESH_JOB\"; exit $status ;;  # failed: no meshing, no merge\n"
       << "esac\n";
-  s.simulate = sim.str();
-  return s;
+  return sim.str();
+}
+
+Scripts write_scripts(const ScriptContext& c) {
+  return {simulate_script(c), mesh_script(c), merge_script(c)};
 }
 
 void write_script(const fs::path& path, const std::string& text) {
@@ -367,30 +367,28 @@ int run_submit(const SubmitOptions& options) {
   const std::string tait = fs::read_symlink("/proc/self/exe", ec).string();
   const std::string scene_path = fs::absolute(options.scene).string();
   const fs::path slurm = out / "slurm";
-  Programs bin{find_program("sbatch"), find_program("scontrol"), find_program("scancel"),
-               find_program("squeue")};
+  // Slurm's programs by path. A dry run needs none installed here: its scripts then name them as
+  // the nodes' PATH finds them.
+  auto locate = [&](const char* name) {
+    std::string path = find_program(name);
+    if (path.empty() && !options.dry_run)
+      throw RunError(std::string("submit: the program '") + name +
+                     "' is not installed (not on PATH); install Slurm's client (Debian's "
+                     "slurm-wlm; scripts/install-deps does)");
+    return path.empty() ? std::string(name) : path;
+  };
+  const Programs bin{locate("sbatch"), locate("scontrol"), locate("scancel"), locate("squeue")};
+  const ScriptContext context{options,    scene,  ranges, bin,           tait,
+                              scene_path, budget, out,    out / "slurm", (out / "cache").string()};
 
   if (options.dry_run) {
-    // Not installed here: the scripts name the programs as the nodes' PATH finds them.
-    if (bin.sbatch.empty()) bin.sbatch = "sbatch";
-    if (bin.scontrol.empty()) bin.scontrol = "scontrol";
-    if (bin.scancel.empty()) bin.scancel = "scancel";
-    const Scripts scripts = write_scripts(options, tait, scene_path, scene, ranges, budget, bin);
+    const Scripts scripts = write_scripts(context);
     std::cout << "# " << (slurm / "mesh.sh").string() << "\n"
               << scripts.mesh << "\n# " << (slurm / "merge.sh").string() << "\n"
               << scripts.merge << "\n# " << (slurm / "simulate.sh").string() << "\n"
               << scripts.simulate;
     return 0;
   }
-  for (const auto& [name, path] :
-       {std::pair<const char*, const std::string*>{"sbatch", &bin.sbatch},
-        {"scontrol", &bin.scontrol},
-        {"scancel", &bin.scancel},
-        {"squeue", &bin.squeue}})
-    if (path->empty())
-      throw RunError(std::string("submit: the program '") + name +
-                     "' is not installed (not on PATH); install Slurm's client (Debian's "
-                     "slurm-wlm; scripts/install-deps does)");
   // An earlier submission into OUT that is still queued or running would write the same cache.
   if (const auto ids = earlier_jobs(slurm); !ids.empty()) {
     std::string list;
@@ -404,7 +402,7 @@ int run_submit(const SubmitOptions& options) {
                        "running (" +
                        list + "); wait for them or scancel them");
   }
-  const Scripts scripts = write_scripts(options, tait, scene_path, scene, ranges, budget, bin);
+  const Scripts scripts = write_scripts(context);
   fs::create_directories(slurm);
   fs::create_directories(out / "mesh");
   write_script(slurm / "mesh.sh", scripts.mesh);

@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 
@@ -87,6 +89,20 @@ int run_guarded(const std::function<int()>& body) {
     std::cerr << "tait: error: " << e.what() << "\n";
     return 1;
   }
+}
+
+std::string find_program(const std::string& name) {
+  auto executable = [](const std::string& path) {
+    std::error_code ec;
+    return std::filesystem::is_regular_file(path, ec) && access(path.c_str(), X_OK) == 0;
+  };
+  if (name.find('/') != std::string::npos) return executable(name) ? name : std::string();
+  if (const char* path = std::getenv("PATH")) {
+    std::stringstream dirs(path);
+    for (std::string dir; std::getline(dirs, dir, ':');)
+      if (!dir.empty() && executable(dir + "/" + name)) return dir + "/" + name;
+  }
+  return {};
 }
 
 void write_json_atomically(const std::string& path, const nlohmann::json& document) {

@@ -47,6 +47,10 @@ int run_guarded(const std::function<int()>& body);
 /// status, -1 when it could not start or was killed.
 int run_program(const std::vector<std::string>& argv, const std::string& log, std::string* output);
 
+/// `name` itself when it is a path (holds a '/') to an executable file, else the executable file
+/// of that name in a folder of $PATH; "" when there is none.
+std::string find_program(const std::string& name);
+
 /// Writes a JSON document atomically, pretty-printed.
 void write_json_atomically(const std::string& path, const nlohmann::json& document);
 

@@ -4,14 +4,12 @@
 // object that follows the timeline, saves a .blend (OUT/blender/tait.blend by default) and, with
 // --render, renders one frame with Cycles on the CPU. --particles first writes the cache frames as
 // particle PLYs (OUT/blender/particles/) and shows them as points beside the surface.
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <optional>
-#include <sstream>
 
 #include "common.h"
 #include "frames.h"
@@ -43,30 +41,23 @@ struct BlenderOptions {
   std::string script;
 };
 
-bool executable(const fs::path& path) {
-  std::error_code ec;
-  return fs::is_regular_file(path, ec) && access(path.c_str(), X_OK) == 0;
-}
-
-// --blender, else $TAIT_BLENDER, else `blender` on PATH. Throws RunError naming the program.
+// --blender, else $TAIT_BLENDER, else `blender` on PATH (a name without a '/' is looked up on
+// PATH). A program the user named that is not there is bad input (exit 2); no Blender at all is
+// a missing program (RunError, exit 1).
 std::string find_blender(const BlenderOptions& options) {
   if (!options.blender.empty()) {
-    if (!executable(options.blender))
-      throw RunError("blender: --blender " + options.blender + " is not an executable program");
-    return options.blender;
+    const std::string found = find_program(options.blender);
+    if (found.empty())
+      throw InputError("--blender: " + options.blender + " is not an executable program");
+    return found;
   }
   if (const char* env = std::getenv("TAIT_BLENDER"); env && *env) {
-    if (!executable(env))
-      throw RunError(std::string("blender: TAIT_BLENDER=") + env + " is not an executable program");
-    return env;
+    const std::string found = find_program(env);
+    if (found.empty())
+      throw InputError(std::string("TAIT_BLENDER: ") + env + " is not an executable program");
+    return found;
   }
-  if (const char* path = std::getenv("PATH")) {
-    std::stringstream dirs(path);
-    std::string dir;
-    while (std::getline(dirs, dir, ':'))
-      if (!dir.empty() && executable(fs::path(dir) / "blender"))
-        return (fs::path(dir) / "blender").string();
-  }
+  if (std::string found = find_program("blender"); !found.empty()) return found;
   throw RunError("blender: the program 'blender' is not installed (not on PATH); install Debian's "
                  "blender package (scripts/install-deps does), or give --blender PATH");
 }

@@ -465,11 +465,12 @@ def show_frame(ob, frame):
     """Swaps the object's mesh for the frame's; the old mesh is freed when nothing else uses it."""
     if ob.get("tait_shown") == frame and ob.data and ob.data.get("tait_frame") == frame:
         return
+    failure = None
     try:
         data = _cached_read(frame_path(ob, frame))
-    except (InputError, OSError):
-        data = None  # show nothing rather than a stale frame; the caller reports why
-    me = build_mesh("%s_frame_%05d" % (ob.name, frame), data or empty_mesh(),
+    except (InputError, OSError) as error:
+        data, failure = empty_mesh(), error  # show nothing rather than a stale frame
+    me = build_mesh("%s_frame_%05d" % (ob.name, frame), data,
                     ob.get("tait_kind") == "particles")
     me["tait_frame"] = frame
     material = bpy.data.materials.get(ob.get("tait_material", ""))
@@ -480,8 +481,8 @@ def show_frame(ob, frame):
     ob["tait_shown"] = frame
     if old is not None and old.users == 0:
         bpy.data.meshes.remove(old)
-    if data is None:
-        _cached_read(frame_path(ob, frame))  # raises again, with the file named
+    if failure is not None:
+        raise failure  # the caller reports it, with the file named
 
 
 @persistent
@@ -751,8 +752,6 @@ def main(argv):
     if not m or int(m.group(1)) < 1 or int(m.group(2)) < 1:
         raise InputError(f"--resolution: '{args.resolution}' is not WIDTHxHEIGHT")
     first, last = _parse_frames(args.frames) if args.frames else (None, None)
-    if args.render is not None and (first is not None and not first <= args.render <= last):
-        raise InputError(f"--render {args.render}: not in --frames {args.frames}")
 
     for ob in list(bpy.data.objects):  # start from an empty scene, not the startup cube
         bpy.data.objects.remove(ob)

@@ -5,8 +5,10 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <set>
 #include <string>
 
 namespace tait::test {
@@ -39,6 +41,15 @@ inline CommandResult run_tait(const std::string& args, const std::string& scratc
   std::remove(out.c_str());
   std::remove(err.c_str());
   return result;
+}
+
+/// Names of the files in `dir` whose extension is `extension` (".vdb"); none when `dir` is absent.
+inline std::set<std::string> files_in(const std::filesystem::path& dir, const std::string& extension) {
+  std::set<std::string> names;
+  if (!std::filesystem::is_directory(dir)) return names;
+  for (const auto& entry : std::filesystem::directory_iterator(dir))
+    if (entry.path().extension() == extension) names.insert(entry.path().filename().string());
+  return names;
 }
 
 /// Number of lines in a text.

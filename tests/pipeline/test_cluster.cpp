@@ -27,14 +27,9 @@ namespace {
 namespace fs = std::filesystem;
 using test::kTinyFrames;
 using test::kTinyScene;
+using test::files_in;
 using test::run_tait;
 
-std::set<std::string> vdb_files(const fs::path& dir) {
-  std::set<std::string> names;
-  for (const auto& entry : fs::directory_iterator(dir))
-    if (entry.path().extension() == ".vdb") names.insert(entry.path().filename().string());
-  return names;
-}
 
 class Cluster : public ::testing::Test {
 protected:
@@ -73,8 +68,8 @@ TEST_F(Cluster, TimeBudgetedSimulationsChainToBitIdenticalCaches) {
   const auto report = nlohmann::json::parse(test::slurp(chained + "/cache/run.json"));
   EXPECT_TRUE(report["finished"].get<bool>());
   EXPECT_FALSE(report.contains("stopped_for_time_budget"));
-  ASSERT_EQ(vdb_files(chained + "/cache"), vdb_files(whole + "/cache"));
-  for (const auto& name : vdb_files(whole + "/cache"))
+  ASSERT_EQ(files_in(chained + "/cache", ".vdb"), files_in(whole + "/cache", ".vdb"));
+  for (const auto& name : files_in(whole + "/cache", ".vdb"))
     EXPECT_EQ(test::slurp(whole + "/cache/" + name), test::slurp(chained + "/cache/" + name))
         << name;
   // A budget the whole run fits in finishes in one go.
@@ -329,8 +324,8 @@ TEST_F(Cluster, AJobWarnedBeforeItsLimitContinuesInTheNextJob) {
   auto result = run_tait("simulate '" + scene + "' -o '" + whole + "' --frames 5 --quiet",
                          dir_->path().string());
   ASSERT_EQ(result.status, 0) << result.err;
-  ASSERT_EQ(vdb_files(out + "/cache"), vdb_files(whole + "/cache"));
-  for (const auto& name : vdb_files(whole + "/cache"))
+  ASSERT_EQ(files_in(out + "/cache", ".vdb"), files_in(whole + "/cache", ".vdb"));
+  for (const auto& name : files_in(whole + "/cache", ".vdb"))
     EXPECT_EQ(test::slurp(whole + "/cache/" + name), test::slurp(out + "/cache/" + name)) << name;
 }
 

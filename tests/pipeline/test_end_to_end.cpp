@@ -20,19 +20,13 @@ namespace {
 namespace fs = std::filesystem;
 using test::kTinyFrames;
 using test::kTinyScene;
+using test::files_in;
 using test::run_tait;
 
 nlohmann::json read_json(const std::string& path) {
   return nlohmann::json::parse(test::slurp(path));
 }
 
-std::set<std::string> files_in(const fs::path& dir, const std::string& extension) {
-  std::set<std::string> names;
-  if (!fs::is_directory(dir)) return names;
-  for (const auto& entry : fs::directory_iterator(dir))
-    if (entry.path().extension() == extension) names.insert(entry.path().filename().string());
-  return names;
-}
 
 // Simulates the tiny scene once per test binary run into a shared folder.
 class EndToEnd : public ::testing::Test {

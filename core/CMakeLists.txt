@@ -5,6 +5,7 @@ add_library(tait_core
   src/frame.cpp
   src/atomic_file.cpp
   src/point_files.cpp
-  src/lattice.cpp)
+  src/lattice.cpp
+  src/names.cpp)
 target_include_directories(tait_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(tait_core PRIVATE OpenVDB::openvdb TBB::tbb tait_options)

@@ -70,14 +70,14 @@ nlohmann::json compare_frame(const cache::ParticleFrame& frame, const CompareOpt
       options.particle_spacing > 0 ? options.particle_spacing : frame.meta.particle_spacing;
   if (!(spacing > 0))
     throw InputError(options.input + ": particle spacing unknown (give --particle-spacing)");
+  // The library's defaults, with one (coarsest) voxel size for all three methods: the user's,
+  // else the anisotropic kernel's default (the finer of the two kernels' defaults).
   ReconstructionSettings settings;
   settings.particle_spacing = spacing;
-  // One voxel size for all three methods: the user's, else the anisotropic kernel's default
-  // (the finer of the two kernels' defaults).
   if (options.voxel_size > 0) {
     settings.voxel_size = options.voxel_size;
   } else {
-    settings.kernel = "aniso";
+    settings.kernel = Kernel::aniso;
     settings.voxel_size = effective_voxel_size(settings);
   }
   OpenVdbSurfacerSettings baseline;
@@ -93,7 +93,7 @@ nlohmann::json compare_frame(const cache::ParticleFrame& frame, const CompareOpt
     if (std::string(method) == "openvdb") {
       r.surface = reconstruct_openvdb_surfacer(frame, baseline);
     } else {
-      settings.kernel = method;
+      settings.kernel = parse_kernel(method);
       r.surface = reconstruct_surface(frame, settings);
     }
     r.seconds = seconds_since(start);

@@ -17,7 +17,8 @@ namespace {
 
 // What every task must agree on: the meshes are only one batch's if these are equal.
 constexpr const char* kSharedKeys[] = {
-    "kernel", "voxel_size_spacings", "support_radius_spacings", "voxel_size", "format", "volume"};
+    "kernel", "voxel_size_spacings", "support_radius_spacings", "voxel_size", "format",
+    "volume", "thin_features"};
 
 struct MergeOptions {
   CommonOptions common;

@@ -27,6 +27,8 @@
 #include "tait/errors.h"
 #include "tait/reconstruct/frame_job.h"
 #include "tait/reconstruct/mesh_info.h"
+#include "tait/reconstruct/settings.h"
+#include "tait/sim/scene.h"
 
 namespace tait::cli {
 
@@ -38,22 +40,26 @@ using namespace tait::reconstruct;
 struct ReconstructOptions {
   std::string input;
   std::string out;
-  std::string kernel = "iso";
-  double voxel_size = 0.0; // spacings; 0 = library default
-  double support_radius = 0.0;
+  // Overrides of the starting settings (the library's defaults, or --scene's block); an empty
+  // string or a negative number means "not given".
+  std::string scene;
+  std::string kernel;
+  double voxel_size = -1.0; // spacings
+  double support_radius = -1.0;
+  std::string thin_features;
   std::string format;
   std::string frames;
   std::string report; // report path; "" = DIR/report.json
   double particle_spacing = 0.0;
   double rest_density = 0.0;
-  std::string volume = "rest";
+  std::string volume;
   bool write_field = false;
   bool force = false;
   std::size_t max_in_flight = BatchSettings{}.max_in_flight;
   bool no_cleanup = false;
-  int smooth = 0;
-  double decimate = 1.0;
-  double decimate_error = 0.0;
+  int smooth = -1;
+  double decimate = -1.0;
+  double decimate_error = -1.0;
   CommonOptions common;
 };
 
@@ -62,19 +68,26 @@ int run_reconstruct(const ReconstructOptions& options) {
   const auto threads_guard = limit_threads(options.common);
   const int threads = active_threads();
 
-  ReconstructionSettings settings;
-  settings.kernel = options.kernel;
+  // The library's defaults, then the scene's block, then what the command line gives.
+  MeshingSettings start_from;
+  if (!options.scene.empty())
+    start_from =
+        parse_meshing_settings(sim::load_scene(options.scene).reconstruction, options.scene);
+  ReconstructionSettings settings = start_from.surface;
+  if (!options.kernel.empty()) settings.kernel = parse_kernel(options.kernel, "--kernel");
   if (options.voxel_size > 0.0) settings.voxel_size = options.voxel_size;
-  settings.support_radius = options.support_radius;
-  settings.volume = options.volume;
-  settings.cleanup = !options.no_cleanup;
-  settings.smoothing_iterations = options.smooth;
-  settings.decimation_ratio = options.decimate;
-  settings.decimation_error = options.decimate_error;
+  if (options.support_radius > 0.0) settings.support_radius = options.support_radius;
+  if (!options.thin_features.empty())
+    settings.thin_features = parse_thin_features(options.thin_features, "--thin-features");
+  if (!options.volume.empty()) settings.volume = parse_volume(options.volume, "--volume");
+  if (options.no_cleanup) settings.cleanup = false;
+  if (options.smooth >= 0) settings.smoothing_iterations = options.smooth;
+  if (options.decimate >= 0.0) settings.decimation_ratio = options.decimate;
+  if (options.decimate_error >= 0.0) settings.decimation_error = options.decimate_error;
   settings.particle_spacing = options.particle_spacing;
   validate_settings(settings);
   const MeshFormat format =
-      options.format.empty() ? kDefaultMeshFormat : parse_mesh_format(options.format);
+      options.format.empty() ? start_from.format : parse_mesh_format(options.format);
   const std::string ext = mesh_format_extension(format);
   PointFileDefaults defaults;
   defaults.particle_spacing = options.particle_spacing;
@@ -164,8 +177,8 @@ int run_reconstruct(const ReconstructOptions& options) {
     std::vector<FrameOutcome> finished;
     for (const auto& o : outcomes)
       if (o) finished.push_back(*o);
-    write_json_atomically(
-        report_path, mesh_report(settings, ext, threads, seconds_since(start), spacing, finished));
+    write_json_atomically(report_path, mesh_report(settings, format, threads, seconds_since(start),
+                                                   spacing, finished));
   };
 
   // Fault injection for the kill-and-resume tests: SIGKILL (no clean-up at all) once N frames
@@ -232,7 +245,7 @@ int run_reconstruct(const ReconstructOptions& options) {
 
   std::ostringstream extra;
   const double wall = seconds_since(start);
-  extra << done << " meshed, " << skipped << " skipped (up to date), " << settings.kernel
+  extra << done << " meshed, " << skipped << " skipped (up to date), " << to_string(settings.kernel)
         << " kernel, " << total_triangles << " triangles, "
         << (wall > 0 ? double(total_particles) / wall / 1e3 : 0.0) << "k particles/s, " << threads
         << " threads -> " << out_dir.string();
@@ -252,16 +265,22 @@ Command add_reconstruct_command(CLI::App& root) {
                   "a cache folder, one cache frame (.vdb) or a point file (.ply, .vtk, .xyz)")
       ->required();
   app->add_option("-o,--output", options->out, "output folder")->required();
-  app->add_option("--kernel", options->kernel, "iso (radial) or aniso (Yu & Turk 2010)")
-      ->check(CLI::IsMember({"iso", "aniso"}));
+  app->add_option("--scene", options->scene,
+                  "start from this scene's \"reconstruction\" block (then the options below)");
+  app->add_option("--kernel", options->kernel, "aniso (Yu & Turk 2010, default) or iso (radial)")
+      ->check(CLI::IsMember(names(Kernel{})));
   app->add_option("--voxel-size", options->voxel_size,
-                  "voxel edge in particle spacings (default: iso 1, aniso 0.75)")
+                  "voxel edge in particle spacings (default: aniso 0.75, iso 1; the coarsest "
+                  "with --thin-features refine)")
       ->check(CLI::PositiveNumber);
+  app->add_option("--thin-features", options->thin_features,
+                  "refine (default: a finer voxel where thin sheets and filaments need it) or off")
+      ->check(CLI::IsMember(names(ThinFeatures{})));
   app->add_option("--support-radius", options->support_radius,
                   "kernel support in particle spacings (default: iso 2, aniso 4)")
       ->check(CLI::PositiveNumber);
   app->add_option("--format", options->format, "mesh format: glb (default), ply, obj or stl")
-      ->check(CLI::IsMember({"ply", "obj", "glb", "stl"}));
+      ->check(CLI::IsMember(names(MeshFormat{})));
   app->add_option("--frames", options->frames,
                   "frames A:B[:S], inclusive at both ends (0:5 is six frames)");
   app->add_option("--particle-spacing", options->particle_spacing,
@@ -270,7 +289,7 @@ Command add_reconstruct_command(CLI::App& root) {
                   "rest density in kg/m^3 for point files (with --volume summation)");
   app->add_option("--volume", options->volume,
                   "particle volume: rest (m/rho0) or summation (m/rho)")
-      ->check(CLI::IsMember({"rest", "summation"}));
+      ->check(CLI::IsMember(names(ParticleVolume{})));
   app->add_flag("--write-field", options->write_field,
                 "also write the colour field as DIR/STEM_field.vdb (FloatGrid \"density\")");
   app->add_option("--report", options->report,

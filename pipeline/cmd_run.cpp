@@ -13,6 +13,7 @@
 #include "stages.h"
 #include "tait/errors.h"
 #include "tait/reconstruct/export.h"
+#include "tait/reconstruct/settings.h"
 
 namespace tait::cli {
 namespace {
@@ -69,13 +70,16 @@ int run_run(const RunOptions& options) {
   const auto threads_guard = limit_threads(options.common);
   const int threads = active_threads();
 
-  reconstruct::ReconstructionSettings settings;
-  settings.kernel = options.kernel.empty() ? scene.reconstruction.kernel : options.kernel;
-  settings.voxel_size = scene.reconstruction.voxel_size;
+  // The library's defaults, overridden by the scene's block (every field of it), then by the
+  // command line.
+  const reconstruct::MeshingSettings meshing =
+      reconstruct::parse_meshing_settings(scene.reconstruction, options.scene);
+  reconstruct::ReconstructionSettings settings = meshing.surface;
+  if (!options.kernel.empty())
+    settings.kernel = reconstruct::parse_kernel(options.kernel, "--kernel");
   reconstruct::validate_settings(settings);
-  const std::string format_name =
-      options.format.empty() ? scene.reconstruction.format : options.format;
-  const reconstruct::MeshFormat format = reconstruct::parse_mesh_format(format_name);
+  const reconstruct::MeshFormat format =
+      options.format.empty() ? meshing.format : reconstruct::parse_mesh_format(options.format);
   const fs::path mesh_dir = fs::path(options.out) / "mesh";
   std::error_code ec;
   fs::create_directories(mesh_dir, ec);
@@ -129,13 +133,14 @@ int run_run(const RunOptions& options) {
   const double wall = seconds_since(start);
   write_json_atomically(
       (mesh_dir / "report.json").string(),
-      mesh_report(settings, format_name, threads, wall, scene.particle_spacing, outcomes));
+      mesh_report(settings, format, threads, wall, scene.particle_spacing, outcomes));
   std::size_t triangles = 0;
   for (const auto& o : outcomes)
     triangles += o.metrics.triangles;
   progress.finish(std::to_string(result.frames.size()) + " frames, " +
                   std::to_string(result.fluid_particles) + " particles, " +
-                  std::to_string(triangles) + " triangles, " + settings.kernel + " kernel");
+                  std::to_string(triangles) + " triangles, " +
+                  reconstruct::to_string(settings.kernel) + " kernel");
   std::cout << (fs::path(options.out) / "cache").string() << "\n" << mesh_dir.string() << "\n";
   return 0;
 }
@@ -152,8 +157,10 @@ Command add_run_command(CLI::App& root) {
       ->required();
   app->add_option("--frames", options->frames, "stop after N frames (frame 0 is the initial state)")
       ->check(CLI::NonNegativeNumber);
-  app->add_option("--kernel", options->kernel, "iso or aniso (default: the scene's)");
-  app->add_option("--format", options->format, "ply, obj, glb or stl (default: the scene's)");
+  app->add_option("--kernel", options->kernel, "aniso or iso (default: the scene's)")
+      ->check(CLI::IsMember(reconstruct::names(reconstruct::Kernel{})));
+  app->add_option("--format", options->format, "glb, ply, obj or stl (default: the scene's)")
+      ->check(CLI::IsMember(reconstruct::names(reconstruct::MeshFormat{})));
   add_common_options(app, options->common);
   return {app, [options]() { return run_run(*options); }};
 }

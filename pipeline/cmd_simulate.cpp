@@ -12,6 +12,7 @@
 
 #include "tait/cache/frame.h"
 #include "tait/errors.h"
+#include "tait/reconstruct/settings.h"
 #include "tait/sim/run.h"
 #include "tait/sim/scene.h"
 
@@ -30,6 +31,8 @@ struct SimulateOptions {
 
 int run_simulate(const SimulateOptions& options) {
   const sim::Scene scene = sim::load_scene(options.scene);
+  // The reconstruction block is checked here too: a scene is found wrong before it runs.
+  reconstruct::parse_meshing_settings(scene.reconstruction, options.scene);
   if (options.frames < 0) throw InputError("--frames: must not be negative");
   if (!std::isfinite(options.time_budget) || options.time_budget < 0)
     throw InputError("--time-budget: must be a number of seconds, not negative");

@@ -22,6 +22,7 @@
 #include "tait/atomic_file.h"
 #include "tait/cache/frame.h"
 #include "tait/errors.h"
+#include "tait/reconstruct/settings.h"
 #include "tait/sim/scene.h"
 
 namespace tait::cli {
@@ -179,11 +180,8 @@ std::string mesh_script(const ScriptContext& c) {
        << "  sleep 2\n"
        << "done\n"
        << "exec " << quote(c.tait) << " reconstruct \"$CACHE\" -o "
-       << quote((c.out / "mesh").string()) << " --frames \"$range\" --kernel "
-       << quote(c.scene.reconstruction.kernel) << " --voxel-size "
-       << exact(c.scene.reconstruction.voxel_size) << " --format "
-       << quote(c.scene.reconstruction.format) << " --report "
-       << quote((c.slurm / "mesh-report-").string())
+       << quote((c.out / "mesh").string()) << " --frames \"$range\" --scene " << quote(c.scene_path)
+       << " --report " << quote((c.slurm / "mesh-report-").string())
        << "\"$SLURM_ARRAY_TASK_ID\".json --threads \"${SLURM_CPUS_PER_TASK:-" << c.options.mesh_cpus
        << "}\" --quiet\n";
   return mesh.str();
@@ -338,6 +336,7 @@ void check_script_safe(const SubmitOptions& options, const fs::path& out) {
 
 int run_submit(const SubmitOptions& options) {
   const sim::Scene scene = sim::load_scene(options.scene);
+  reconstruct::parse_meshing_settings(scene.reconstruction, options.scene); // checked up front
   if (options.tasks < 1) throw InputError("--tasks: must be at least 1");
   if (options.frames < 0) throw InputError("--frames: must not be negative");
   if (options.sim_cpus < 1 || options.mesh_cpus < 1)

@@ -163,6 +163,12 @@ nlohmann::json mesh_frame_entry(const reconstruct::FrameOutcome& o) {
   j["output"] = o.job.output;
   j["particles"] = o.particles;
   j["active_voxels"] = o.skipped ? nlohmann::json() : nlohmann::json(o.active_voxels);
+  if (!o.skipped) {
+    j["voxel_size"] = o.voxel_size; // m, after thin-feature refinement
+    j["refinement"] = o.refinement;
+    j["thin_feature_particles"] = o.thin_feature_particles;
+    j["thinnest_band"] = o.thinnest_band; // spacings
+  }
   j["vertices"] = o.metrics.vertices;
   j["triangles"] = o.metrics.triangles;
   j["closed"] = o.metrics.closed;
@@ -193,18 +199,19 @@ std::string host_name() {
 }
 
 nlohmann::json mesh_report(const reconstruct::ReconstructionSettings& settings,
-                           const std::string& format, int threads, double wall_seconds,
+                           reconstruct::MeshFormat format, int threads, double wall_seconds,
                            double spacing, const std::vector<reconstruct::FrameOutcome>& outcomes) {
   nlohmann::json report;
-  report["kernel"] = settings.kernel;
+  report["kernel"] = reconstruct::to_string(settings.kernel);
   const double voxel_spacings = reconstruct::effective_voxel_size(settings);
   report["voxel_size_spacings"] = voxel_spacings;
   report["support_radius_spacings"] = reconstruct::effective_support_radius(settings);
   report["voxel_size"] = spacing > 0 ? nlohmann::json(voxel_spacings * spacing) : nullptr; // m
   report["threads"] = threads;
   report["host"] = host_name();
-  report["format"] = format;
-  report["volume"] = settings.volume;
+  report["format"] = reconstruct::to_string(format);
+  report["volume"] = reconstruct::to_string(settings.volume);
+  report["thin_features"] = reconstruct::to_string(settings.thin_features);
   report["wall_seconds"] = wall_seconds;
   report["frames"] = nlohmann::json::array();
   for (const auto& o : outcomes)

@@ -52,7 +52,7 @@ std::string host_name();
 /// The whole DIR/report.json of a meshing batch; `spacing` (m, 0 = unknown) gives the voxel
 /// size in metres.
 nlohmann::json mesh_report(const reconstruct::ReconstructionSettings& settings,
-                           const std::string& format, int threads, double wall_seconds,
+                           reconstruct::MeshFormat format, int threads, double wall_seconds,
                            double spacing, const std::vector<reconstruct::FrameOutcome>& outcomes);
 
 } // namespace tait::cli

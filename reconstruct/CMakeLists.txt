@@ -9,6 +9,14 @@ target_link_libraries(tait_reconstruct_cgal PRIVATE CGAL::CGAL Eigen3::Eigen TBB
 set_target_properties(tait_reconstruct_cgal PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(tait_reconstruct
+  src/settings.cpp
+  src/particles.cpp
+  src/deep_cells.cpp
+  src/anisotropy.cpp
+  src/thin_features.cpp
+  src/surface.cpp
+  src/attributes.cpp
+  src/field_file.cpp
   src/reconstruct.cpp
   src/field.cpp
   src/metrics.cpp

@@ -1,7 +1,8 @@
 // End-to-end reconstruction throughput (read cache frame -> colour field -> mesh -> write GLB),
 // for both kernels, on a dam-break-like frame (~130k particles: a block that has started to
-// collapse into a wedge, with a jittered free surface) and on a 1M-particle frame, at the default
-// voxel size, with 1 and 2 threads. Reports particles/s and the peak resident memory.
+// collapse into a wedge, with a jittered free surface) and on a 1M-particle one, at the default
+// voxel size, and on the dense jittered cube of issue 17 (100^3 at 1 cm, jitter +-0.25 spacing,
+// voxel one spacing), with 1 and 2 threads. Reports particles/s and the peak resident memory.
 //
 //   build/bin/bench_reconstruct --benchmark_min_time=1
 //
@@ -55,21 +56,48 @@ cache::ParticleFrame dam_break_frame(int w, int h, int d) {
   return f;
 }
 
+/// A dense cube of n^3 particles at 1 cm, each jittered uniformly by +-0.25 spacing per axis.
+cache::ParticleFrame jittered_cube(int n) {
+  const double dx = 0.01, rho0 = 1000.0;
+  cache::ParticleFrame f;
+  f.meta.particle_spacing = dx;
+  f.meta.rest_density = rho0;
+  f.meta.particle_mass = rho0 * dx * dx * dx;
+  f.meta.support_radius = 2 * dx;
+  f.meta.kernel = "cubic_spline";
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> jitter(-0.25, 0.25);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        f.position.push_back({(i + 0.5 + jitter(rng)) * dx, (j + 0.5 + jitter(rng)) * dx,
+                              (k + 0.5 + jitter(rng)) * dx});
+        f.velocity.push_back({0.0f, 0.0f, 0.0f});
+        f.density.push_back(static_cast<float>(rho0));
+        f.pressure.push_back(0.0f);
+        f.id.push_back(static_cast<std::int32_t>(f.id.size()));
+      }
+  return f;
+}
+
 std::string bench_dir() {
   const auto dir = std::filesystem::temp_directory_path() / "tait_bench_reconstruct";
   std::filesystem::create_directories(dir);
   return dir.string();
 }
 
-/// Cache file for a size: "130k" or "1M" (generated once per process).
+/// Cache file for a set: 0 = the 130k dam break, 1 = the 1M dam break, 2 = the 1M jittered cube
+/// (generated once per process).
 const std::string& frame_file(int size) {
-  static std::string files[2];
+  static std::string files[3];
   std::string& path = files[size];
   if (!path.empty()) return path;
   if (size == 0 && std::getenv("TAIT_BENCH_FRAME")) return path = std::getenv("TAIT_BENCH_FRAME");
-  path = bench_dir() + (size == 0 ? "/frame_130k.vdb" : "/frame_1M.vdb");
-  const cache::ParticleFrame f =
-      size == 0 ? dam_break_frame(64, 48, 52) : dam_break_frame(128, 96, 100);
+  const char* names[3] = {"/frame_130k.vdb", "/frame_1M.vdb", "/cube_1M.vdb"};
+  path = bench_dir() + names[size];
+  const cache::ParticleFrame f = size == 0   ? dam_break_frame(64, 48, 52)
+                                 : size == 1 ? dam_break_frame(128, 96, 100)
+                                             : jittered_cube(100);
   cache::write_frame(path, f);
   return path;
 }
@@ -80,14 +108,18 @@ double peak_rss_mib() {
   return usage.ru_maxrss / 1024.0; // Linux: KiB
 }
 
-void end_to_end(benchmark::State& state, const std::string& kernel) {
+/// Voxel of the jittered cube, spacings: the issue's reference setting (splashsurf at the same).
+constexpr double kCubeVoxel = 1.0;
+
+void end_to_end(benchmark::State& state, reconstruct::Kernel kernel) {
   const int size = static_cast<int>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
   const std::string& in = frame_file(size);
-  const std::string out = bench_dir() + "/mesh_" + kernel + ".glb";
+  const std::string out = bench_dir() + "/mesh_" + reconstruct::to_string(kernel) + ".glb";
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
   reconstruct::ReconstructionSettings settings;
   settings.kernel = kernel;
+  if (size == 2) settings.voxel_size = kCubeVoxel;
   if (const char* v = std::getenv("TAIT_BENCH_VOXEL")) settings.voxel_size = std::atof(v);
   std::size_t particles = 0, triangles = 0;
   reconstruct::PhaseTimings phases;
@@ -118,18 +150,20 @@ void end_to_end(benchmark::State& state, const std::string& kernel) {
 }
 
 void BM_Iso(benchmark::State& state) {
-  end_to_end(state, "iso");
+  end_to_end(state, reconstruct::Kernel::iso);
 }
 void BM_Aniso(benchmark::State& state) {
-  end_to_end(state, "aniso");
+  end_to_end(state, reconstruct::Kernel::aniso);
 }
 
-// Args: {size (0 = 130k dam break, 1 = 1M), threads}
+// Args: {set (0 = 130k dam break, 1 = 1M dam break, 2 = 1M jittered cube), threads}
 BENCHMARK(BM_Iso)
     ->Args({0, 1})
     ->Args({0, 2})
     ->Args({1, 1})
     ->Args({1, 2})
+    ->Args({2, 1})
+    ->Args({2, 2})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_Aniso)
@@ -137,6 +171,8 @@ BENCHMARK(BM_Aniso)
     ->Args({0, 2})
     ->Args({1, 1})
     ->Args({1, 2})
+    ->Args({2, 1})
+    ->Args({2, 2})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

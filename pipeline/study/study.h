@@ -72,5 +72,8 @@ std::vector<std::string> run_solver_sweeps(const StudySettings& settings);
 /// The reconstruction sweeps (voxel size x kernel x anisotropic smoothing on analytic shapes and
 /// a dam-break frame). Returns the paths of the CSV files written.
 std::vector<std::string> run_reconstruction_sweeps(const StudySettings& settings);
+/// The thin-feature sweep (study_thin.cpp): one-particle sheets at tilts and lattice offsets;
+/// returns its CSV's path.
+std::string run_thin_feature_sweep(const StudySettings& settings);
 
 } // namespace tait::study

@@ -51,6 +51,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using cache::ParticleFrame;
+using reconstruct::Kernel;
 using reconstruct::ReconstructionSettings;
 using reconstruct::SurfaceResult;
 using reconstruct::TriangleMesh;
@@ -359,24 +360,19 @@ struct Measured {
   bool memory_reset = false;
 };
 
-/// Which shipped default a method and voxel size are, "none" otherwise: "run" (the scene's
-/// "reconstruction" block, used by `tait run`), "reconstruct" (`tait reconstruct` with no
-/// options), "reconstruct_aniso" (`tait reconstruct --kernel aniso`). Read from the code, so the
-/// plots follow the defaults when they change.
+/// Which shipped default a method and voxel size are, "none" otherwise: "default" (the library's
+/// defaults, which the scene block, `tait run` and `tait reconstruct` start from), "iso_default"
+/// (`--kernel iso`). Read from the code, so the plots follow the defaults when they change.
 std::string shipped_default(const Method& method, double voxel) {
-  const sim::ReconstructionSettings scene_block;
   const ReconstructionSettings library;
-  const bool smoothing_default =
-      method.kernel != "aniso" || (method.smoothing == "on") == (library.lambda > 0);
-  if (!smoothing_default) return "none";
-  if (method.kernel == scene_block.kernel && voxel == scene_block.voxel_size) return "run";
+  if (method.kernel == "openvdb") return "none";
   ReconstructionSettings s;
-  s.kernel = method.kernel;
-  if (method.kernel == library.kernel && voxel == reconstruct::effective_voxel_size(s))
-    return "reconstruct";
-  if (method.kernel == "aniso" && voxel == reconstruct::effective_voxel_size(s))
-    return "reconstruct_aniso";
-  return "none";
+  s.kernel = reconstruct::parse_kernel(method.kernel);
+  const bool smoothing_default =
+      s.kernel != Kernel::aniso || (method.smoothing == "on") == (library.lambda > 0);
+  if (!smoothing_default || voxel != reconstruct::effective_voxel_size(s)) return "none";
+  if (s.kernel == library.kernel) return "default";
+  return s.kernel == Kernel::iso ? "iso_default" : "none";
 }
 
 /// The voxel sizes of the sweep: the list for the mode plus every shipped default, coarse first.
@@ -386,8 +382,7 @@ std::vector<double> voxel_sizes(bool quick) {
     v.assign(std::begin(kVoxelSizesQuick), std::end(kVoxelSizesQuick));
   else
     v.assign(std::begin(kVoxelSizesFull), std::end(kVoxelSizesFull));
-  v.push_back(sim::ReconstructionSettings{}.voxel_size);
-  for (const char* kernel : {"iso", "aniso"}) {
+  for (Kernel kernel : {Kernel::iso, Kernel::aniso}) {
     ReconstructionSettings s;
     s.kernel = kernel;
     v.push_back(reconstruct::effective_voxel_size(s));
@@ -512,7 +507,7 @@ Measured measure(const Shape& shape, const Method& method, double voxel) {
       result = reconstruct::reconstruct_openvdb_surfacer(shape.frame, s);
     } else {
       ReconstructionSettings s;
-      s.kernel = method.kernel;
+      s.kernel = reconstruct::parse_kernel(method.kernel);
       s.voxel_size = voxel;
       if (method.smoothing == "off") s.lambda = 0.0; // no Laplacian smoothing of centres (eq. 6)
       result = reconstruct::reconstruct_surface(shape.frame, s);
@@ -545,7 +540,9 @@ std::string yes_no(bool b) {
 } // namespace
 
 std::vector<std::string> run_reconstruction_sweeps(const StudySettings& settings) {
-  if (!selected(settings, kSweepName)) return {};
+  std::vector<std::string> files;
+  if (selected(settings, "reconstruction_thin")) files.push_back(run_thin_feature_sweep(settings));
+  if (!selected(settings, kSweepName)) return files;
   const std::vector<double> voxels = voxel_sizes(settings.quick);
   const int threads = tbb::this_task_arena::max_concurrency();
   CsvTable table;
@@ -602,7 +599,8 @@ std::vector<std::string> run_reconstruction_sweeps(const StudySettings& settings
         }
       }
   }
-  return {path};
+  files.push_back(path);
+  return files;
 }
 
 } // namespace tait::study

@@ -307,26 +307,8 @@ std::vector<std::string> ply_vertex_properties(const std::string& path) {
 
 } // namespace
 
-MeshFormat parse_mesh_format(const std::string& name) {
-  if (name == "ply") return MeshFormat::ply;
-  if (name == "obj") return MeshFormat::obj;
-  if (name == "glb") return MeshFormat::glb;
-  if (name == "stl") return MeshFormat::stl;
-  throw InputError("--format: unknown mesh format '" + name + "' (ply, obj, glb or stl)");
-}
-
 std::string mesh_format_extension(MeshFormat format) {
-  switch (format) {
-  case MeshFormat::ply:
-    return "ply";
-  case MeshFormat::obj:
-    return "obj";
-  case MeshFormat::glb:
-    return "glb";
-  case MeshFormat::stl:
-    return "stl";
-  }
-  return "glb";
+  return to_string(format);
 }
 
 void export_mesh(const std::string& path, const TriangleMesh& mesh, MeshFormat format) {

@@ -80,6 +80,10 @@ FrameOutcome mesh_particles(const FrameJob& job, const cache::ParticleFrame& fra
   outcome.write_seconds = seconds_since(t);
 
   outcome.active_voxels = result.active_voxels;
+  outcome.voxel_size = result.voxel_size;
+  outcome.refinement = result.refinement;
+  outcome.thin_feature_particles = result.thin_feature_particles;
+  outcome.thinnest_band = result.thinnest_band;
   outcome.metrics = result.metrics;
   outcome.seconds = result.seconds;
   outcome.warnings = result.warnings;

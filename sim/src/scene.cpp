@@ -138,7 +138,7 @@ Scene parse_scene(const std::string& text, const std::string& file) {
   // Memory, estimated before anything is allocated: fluid lattice points (volume / dx^3) and,
   // with walls, one layer of boundary particles on the container faces (area / dx^2).
   check_memory(s, fluid_volume, file);
-  parse_reconstruction(top, s, file);
+  parse_reconstruction(root, s, file);
   return s;
 }
 

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tait/names.h"
 #include "tait/sim/scene.h"
 
 namespace tait::sim::scene_parse {
@@ -23,10 +24,8 @@ inline constexpr double kMaxParticles = 2147483647.0;
 void require(bool ok, const std::string& file, const std::string& path, const std::string& what);
 /// "a number", "an object", ... (for "expected X, got Y").
 std::string type_name(const json& j);
-/// " (did you mean \"k\"?)" for the closest known key within two edits, else "".
-std::string did_you_mean(const std::string& key, const std::vector<std::string>& known);
-/// The names joined by ", ".
-std::string join(const std::vector<std::string>& names);
+using tait::did_you_mean; // " (did you mean ...?)" (tait/names.h)
+using tait::join;
 /// A number as %g, and a vector as [x, y, z].
 std::string format_number(double v);
 std::string format_vec(const Vec3& v);
@@ -133,6 +132,6 @@ void parse_material(const ObjectReader& top, Scene& s, const std::string& file);
 void parse_time(const ObjectReader& top, Scene& s, const std::string& file);
 /// Refuses a scene whose particles would not fit in memory or in int32 ids.
 void check_memory(const Scene& s, double fluid_volume, const std::string& file);
-void parse_reconstruction(const ObjectReader& top, Scene& s, const std::string& file);
+void parse_reconstruction(const json& top, Scene& s, const std::string& file);
 
 } // namespace tait::sim::scene_parse

@@ -158,15 +158,11 @@ void check_memory(const Scene& s, double fluid_volume, const std::string& file) 
               " that int32 particle ids can number");
 }
 
-void parse_reconstruction(const ObjectReader& top, Scene& s, const std::string& file) {
-  if (!top.has("reconstruction")) return;
-  const ObjectReader r = top.object("reconstruction", {"kernel", "voxel_size", "format"});
-  ReconstructionSettings& rs = s.reconstruction;
-  rs.kernel = r.string("kernel", rs.kernel, false, {"iso", "aniso"});
-  rs.voxel_size = r.number("voxel_size", rs.voxel_size);
-  require(rs.voxel_size > 0, file, "reconstruction.voxel_size",
-          "must be positive (in particle spacings)");
-  rs.format = r.string("format", rs.format, false, {"ply", "obj", "glb", "stl"});
+void parse_reconstruction(const json& top, Scene& s, const std::string& file) {
+  const auto it = top.find("reconstruction");
+  if (it == top.end()) return;
+  require(it->is_object(), file, "reconstruction", "expected an object, got " + type_name(*it));
+  s.reconstruction = it->dump();
 }
 
 } // namespace tait::sim::scene_parse

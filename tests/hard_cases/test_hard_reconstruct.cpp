@@ -29,7 +29,7 @@ struct Outcome {
 
 Outcome run(const cache::ParticleFrame& frame, const std::string& kernel, const std::string& name) {
   ReconstructionSettings s;
-  s.kernel = kernel;
+  s.kernel = parse_kernel(kernel);
   Outcome o{reconstruct_surface(frame, s), kernel + " " + name};
   const SurfaceResult& r = o.result;
   std::cout << "[" << o.what << "] particles " << frame.size() << ", vertices "
@@ -123,23 +123,31 @@ TEST_P(HardReconstruct, SplashOfIsolatedDroplets) {
 }
 
 TEST_P(HardReconstruct, ClustersBelowNEps) {
-  // Clusters of 3 to 20 particles packed at one spacing: fewer neighbours than N_eps (25), so
-  // the anisotropic kernel must fall back to its isotropic k_n kernel without a singular
-  // covariance.
-  cache::ParticleFrame f = empty_frame(kDx);
-  int cluster = 0;
-  for (int n : {3, 5, 8, 12, 20}) {
-    const double x0 = cluster++ * 10 * kDx;
-    for (int p = 0; p < n; ++p)
-      add(f, {x0 + (p % 3) * kDx, ((p / 3) % 3) * kDx, (p / 9) * kDx});
-  }
+  // Clusters of 1 to N_eps particles packed at one spacing, 10 spacings apart: each particle
+  // has fewer neighbours than N_eps, so the anisotropic kernel must fall back to its isotropic
+  // k_n kernel without a singular covariance. Then clusters of 5 to 20 (anisotropic kernels of
+  // rank-deficient covariances: lines and planes of a few particles) must be valid too.
   const ReconstructionSettings defaults;
-  ASSERT_GT(defaults.n_eps, 20) << "the clusters must stay below N_eps";
-  const Outcome o = run(f, GetParam(), "clusters below N_eps");
+  auto clusters = [](const std::vector<int>& sizes) {
+    cache::ParticleFrame f = empty_frame(kDx);
+    int cluster = 0;
+    for (int n : sizes) {
+      const double x0 = cluster++ * 10 * kDx;
+      for (int p = 0; p < n; ++p)
+        add(f, {x0 + (p % 3) * kDx, ((p / 3) % 3) * kDx, (p / 9) * kDx});
+    }
+    return f;
+  };
+  std::vector<int> below;
+  for (int n = 1; n <= defaults.n_eps; ++n)
+    below.push_back(n);
+  const Outcome o = run(clusters(below), GetParam(), "clusters below N_eps");
   expect_valid(o);
   if (GetParam() == "aniso") {
     EXPECT_EQ(o.result.anisotropic_particles, 0u) << o.what;
   }
+  const Outcome small = run(clusters({5, 8, 12, 20}), GetParam(), "small clusters");
+  expect_valid(small);
 }
 
 TEST_P(HardReconstruct, CoincidentParticles) {
@@ -168,7 +176,7 @@ TEST_P(HardReconstruct, TenKilometresFromTheOrigin) {
   // Positions are doubles: at 1e4 m they resolve 1e4 * 2.2e-16 = 2e-12 m, so the stated
   // tolerance is 1e-6 of the volume and area, and 1e-6 spacings in the RMS radial error.
   ReconstructionSettings settings;
-  settings.kernel = GetParam();
+  settings.kernel = parse_kernel(GetParam());
   const double voxel = effective_voxel_size(settings) * kDx;
   const std::array<double, 3> far{1.0e4, 0.0, -1.0e4};
   std::array<double, 3> near{};

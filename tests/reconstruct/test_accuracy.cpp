@@ -35,17 +35,18 @@ TEST_P(ReconstructSphere, VolumeRadiusTopologyOrientation) {
   // free-surface deficiency shows (as it would with a solver's summation density).
   if (GetParam().volume == "summation") frame.density.clear();
   ReconstructionSettings s;
-  s.kernel = GetParam().kernel;
-  s.volume = GetParam().volume;
+  s.kernel = parse_kernel(GetParam().kernel);
+  s.volume = parse_volume(GetParam().volume);
   const SurfaceResult r = reconstruct_surface(frame, s);
   const double particle_volume = frame.size() * dx * dx * dx; // N m / rho0
   const double volume_error = r.metrics.volume / particle_volume - 1.0;
   const double radius = equivalent_radius(frame.size()) * dx;
   const double rms = test::rms_radial_error(r.mesh, centre, radius) / dx;
-  std::cout << "[sphere " << s.kernel << " " << s.volume << "] particles " << frame.size()
-            << " vertices " << r.metrics.vertices << " volume error " << volume_error * 100
-            << " % rms radial " << rms << " spacings closed " << r.metrics.closed << " manifold "
-            << r.metrics.manifold << " components " << r.metrics.components << " outward normals "
+  std::cout << "[sphere " << to_string(s.kernel) << " " << to_string(s.volume) << "] particles "
+            << frame.size() << " vertices " << r.metrics.vertices << " volume error "
+            << volume_error * 100 << " % rms radial " << rms << " spacings closed "
+            << r.metrics.closed << " manifold " << r.metrics.manifold << " components "
+            << r.metrics.components << " outward normals "
             << test::outward_normal_fraction(r.mesh, centre) << " outward faces "
             << test::outward_face_fraction(r.mesh, centre) << " seconds " << r.seconds.total
             << "\n";
@@ -57,13 +58,13 @@ TEST_P(ReconstructSphere, VolumeRadiusTopologyOrientation) {
   EXPECT_GT(r.metrics.volume, 0.0);
   EXPECT_EQ(test::outward_face_fraction(r.mesh, centre), 1.0);
   EXPECT_EQ(test::outward_normal_fraction(r.mesh, centre), 1.0);
-  if (s.volume == "rest") {
+  if (s.volume == ParticleVolume::rest) {
     EXPECT_LT(std::abs(volume_error), 0.02);
     EXPECT_LT(rms, 0.15);
   } else {
     // The deficient surface densities inflate the surface: more volume than the rest choice.
     ReconstructionSettings rest = s;
-    rest.volume = "rest";
+    rest.volume = ParticleVolume::rest;
     EXPECT_GT(r.metrics.volume, reconstruct_surface(frame, rest).metrics.volume);
   }
 }
@@ -108,7 +109,7 @@ TEST(ReconstructBox, AnisotropicTopIsFlatter) {
   const char* kernels[2] = {"iso", "aniso"};
   for (int k = 0; k < 2; ++k) {
     ReconstructionSettings s;
-    s.kernel = kernels[k];
+    s.kernel = parse_kernel(kernels[k]);
     const SurfaceResult r = reconstruct_surface(frame, s);
     EXPECT_TRUE(r.metrics.closed) << kernels[k];
     EXPECT_TRUE(r.metrics.manifold) << kernels[k];
@@ -135,7 +136,7 @@ TEST(ReconstructSheet, AnisotropicSheetIsOneClosedSurface) {
       test::add(frame, {(i + 0.3) * dx, 0.17 * dx, (k + 0.2) * dx});
   for (const char* kernel : {"iso", "aniso"}) {
     ReconstructionSettings s;
-    s.kernel = kernel;
+    s.kernel = parse_kernel(kernel);
     const SurfaceResult r = reconstruct_surface(frame, s);
     const MeshMetrics& m = r.metrics;
     // Euler characteristic V - E + F (E = 3F/2 for a closed triangle mesh): 2 per sphere-like

@@ -228,7 +228,7 @@ class ReconstructScale : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ReconstructScale, ScaledSceneGivesTheScaledMesh) {
   ReconstructionSettings s;
-  s.kernel = GetParam();
+  s.kernel = parse_kernel(GetParam());
   const double dx = 0.02;
   const SurfaceResult base = reconstruct_surface(test::lattice_sphere(dx, 12.0, kCentre), s);
   double extent = 0.0;
@@ -244,7 +244,7 @@ TEST_P(ReconstructScale, ScaledSceneGivesTheScaledMesh) {
       for (int a = 0; a < 3; ++a)
         worst = std::max(
             worst, std::abs(scaled.mesh.positions[v][a] / factor - base.mesh.positions[v][a]));
-    std::cout << "[scale " << s.kernel << " x" << factor << "] worst vertex difference "
+    std::cout << "[scale " << to_string(s.kernel) << " x" << factor << "] worst vertex difference "
               << worst / extent << " of the extent\n";
     EXPECT_LT(worst, 1e-4 * extent) << factor;
     EXPECT_EQ(scaled.metrics.closed, base.metrics.closed);
@@ -260,8 +260,8 @@ TEST_P(ReconstructDeterminism, SameBytesWithOneAndTwoThreads) {
   for (std::size_t i = 0; i < frame.size(); ++i)
     frame.velocity[i] = {float(i % 7), 0.5f, -1.0f};
   ReconstructionSettings s;
-  s.kernel = GetParam();
-  const fs::path dir = scratch("threads_" + s.kernel);
+  s.kernel = parse_kernel(GetParam());
+  const fs::path dir = scratch("threads_" + to_string(s.kernel));
   for (int threads : {1, 2}) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
     const SurfaceResult r = reconstruct_surface(frame, s);

@@ -42,7 +42,7 @@ class ReconstructDegenerate : public ::testing::TestWithParam<std::string> {};
 TEST_P(ReconstructDegenerate, FiniteValidOutput) {
   const std::string kernel = GetParam();
   ReconstructionSettings s;
-  s.kernel = kernel;
+  s.kernel = parse_kernel(kernel);
   const std::vector<std::pair<std::string, cache::ParticleFrame>> cases = [] {
     std::vector<std::pair<std::string, cache::ParticleFrame>> c;
     c.emplace_back("zero particles", test::empty_frame(0.01));
@@ -90,10 +90,9 @@ TEST(ReconstructBadInput, MissingSpacingIsAnInputError) {
 
 TEST(ReconstructBadInput, UnknownSettingsAreInputErrors) {
   ReconstructionSettings s;
-  s.kernel = "gaussian";
-  EXPECT_THROW(validate_settings(s), InputError);
-  s = {};
-  s.volume = "mass";
+  EXPECT_THROW(parse_kernel("gaussian"), InputError);
+  EXPECT_THROW(parse_volume("mass"), InputError);
+  s.kernel = static_cast<Kernel>(7); // an enum value outside the table
   EXPECT_THROW(validate_settings(s), InputError);
   s = {};
   s.voxel_size = -1.0;

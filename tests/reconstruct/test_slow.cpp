@@ -15,7 +15,7 @@ TEST(ReconstructSlowSphere, Radius24BothKernels) {
   for (const char* kernel : {"iso", "aniso"})
     for (double voxel : {0.5, 0.25}) {
       ReconstructionSettings s;
-      s.kernel = kernel;
+      s.kernel = parse_kernel(kernel);
       s.voxel_size = voxel;
       const SurfaceResult r = reconstruct_surface(frame, s);
       const double err = r.metrics.volume / (frame.size() * dx * dx * dx) - 1.0;

@@ -2,7 +2,7 @@
 # carries the label slow.
 tait_add_test(test_sim_kernels SOURCES test_kernels.cpp LIBS tait_sim)
 tait_add_test(test_sim_grid SOURCES test_grid.cpp LIBS tait_sim)
-tait_add_test(test_sim_scene SOURCES test_scene.cpp test_helpers.cpp LIBS tait_sim)
+tait_add_test(test_sim_scene SOURCES test_scene.cpp test_helpers.cpp LIBS tait_sim nlohmann_json::nlohmann_json)
 tait_add_test(test_sim_solver SOURCES test_solver.cpp test_helpers.cpp LIBS tait_sim)
 tait_add_test(test_sim_hydrostatic SOURCES test_hydrostatic.cpp test_helpers.cpp LIBS tait_sim)
 tait_add_test(test_sim_hydrostatic_slow SOURCES test_hydrostatic_slow.cpp test_helpers.cpp

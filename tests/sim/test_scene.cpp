@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "tait/errors.h"
 #include "tait/sim/scene.h"
 #include "tait/sim/solver.h"
@@ -55,7 +57,7 @@ TEST(Scene, ValidSceneParsesWithDefaults) {
   EXPECT_EQ(s.solver.kernel, KernelFamily::cubic_spline);
   EXPECT_EQ(s.solver.pressure_form, PressureForm::density_weighted);
   EXPECT_EQ(s.time.frame_count(), 31);
-  EXPECT_EQ(s.reconstruction.kernel, "aniso");
+  EXPECT_EQ(s.reconstruction, "{}"); // no block: the reconstruction's own defaults
   EXPECT_EQ(s.hash.size(), 16u);
   // speed_of_sound 20 m/s -> k = rho0 c^2 / gamma
   EXPECT_NEAR(s.material.stiffness, 1000.0 * 400.0 / 7.0, 1e-9);
@@ -147,19 +149,20 @@ TEST(Scene, MalformedJsonNamesLineAndColumn) {
   EXPECT_NE(message.find("scene.json: malformed JSON at line 3"), std::string::npos) << message;
 }
 
-TEST(Scene, ReconstructionBlockIsValidated) {
+// The block's keys belong to the reconstruction (tests/reconstruct/test_settings.cpp); the
+// scene keeps the block whole and refuses anything but an object.
+TEST(Scene, ReconstructionBlockIsKeptForTheReconstruction) {
   const std::string good = scene_json(kEffects, kBox);
   const std::string with = replace(
       good, R"("name": "test")",
       R"("name": "test", "reconstruction": {"kernel": "iso", "voxel_size": 0.4, "format": "obj"})");
   const Scene s = parse_scene(with, "scene.json");
-  EXPECT_EQ(s.reconstruction.kernel, "iso");
-  EXPECT_EQ(s.reconstruction.voxel_size, 0.4);
-  EXPECT_EQ(s.reconstruction.format, "obj");
-  expect_error(replace(with, R"("kernel": "iso")", R"("kernel": "isotropic")"),
-               "reconstruction.kernel: \"isotropic\" is not one of iso, aniso");
-  expect_error(replace(with, R"("voxel_size": 0.4)", R"("voxel_size": 0)"),
-               "reconstruction.voxel_size: must be positive");
+  const auto block = nlohmann::json::parse(s.reconstruction);
+  EXPECT_EQ(block.at("kernel"), "iso");
+  EXPECT_EQ(block.at("voxel_size"), 0.4);
+  EXPECT_EQ(block.at("format"), "obj");
+  expect_error(replace(good, R"("name": "test")", R"("name": "test", "reconstruction": "iso")"),
+               "reconstruction: expected an object, got a string");
 }
 
 TEST(Scene, OpenFacesAreNamedAndValidated) {

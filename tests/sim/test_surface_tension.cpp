@@ -38,7 +38,7 @@ double sphericity(const Solver& solver, const std::string& kernel = "aniso") {
   tait::cache::ParticleFrame frame;
   solver.fill_frame(frame, 0);
   tait::reconstruct::ReconstructionSettings settings;
-  settings.kernel = kernel;
+  settings.kernel = tait::reconstruct::parse_kernel(kernel);
   const tait::reconstruct::SurfaceResult surface =
       tait::reconstruct::reconstruct_surface(frame, settings);
   EXPECT_TRUE(surface.metrics.closed);

@@ -4,19 +4,10 @@
 #include <string>
 
 #include "tait/reconstruct/mesh.h"
+#include "tait/reconstruct/settings.h"
 
 namespace tait::reconstruct {
 
-/// Output formats. GLB is the default: Blender (and Houdini, three.js, the Khronos validator)
-/// read its vertex normals, so the surface renders smooth with no fix-up, glTF is Y-up like
-/// tait's world, and it is binary and compact. Blender 3.4 ignores PLY normals (renders faceted).
-enum class MeshFormat { ply, obj, glb, stl };
-
-/// The default output format (see MeshFormat).
-inline constexpr MeshFormat kDefaultMeshFormat = MeshFormat::glb;
-
-/// "ply" | "obj" | "glb" | "stl" -> format; throws tait::InputError for anything else.
-MeshFormat parse_mesh_format(const std::string& name);
 /// File extension without the dot ("ply", "obj", "glb", "stl").
 std::string mesh_format_extension(MeshFormat format);
 

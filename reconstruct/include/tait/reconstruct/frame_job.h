@@ -33,6 +33,10 @@ struct FrameOutcome {
   bool skipped = false; ///< output newer than input: not redone
   std::size_t particles = 0;
   std::size_t active_voxels = 0;
+  double voxel_size = 0.0;                ///< m, the voxel used (after thin-feature refinement)
+  int refinement = 1;                     ///< see SurfaceResult
+  std::size_t thin_feature_particles = 0; ///< see SurfaceResult
+  double thinnest_band = 0.0;             ///< spacings; see SurfaceResult
   MeshMetrics metrics;
   PhaseTimings seconds; ///< reconstruct_surface's phases
   double read_seconds = 0.0;

@@ -146,13 +146,6 @@ struct SolverSettings {
 /// The scene's name of a pressure solver ("wcsph", "dfsph").
 const char* pressure_solver_name(PressureSolverKind kind);
 
-/// The "reconstruction" block, read by `tait run` (validated here so a scene is checked once).
-struct ReconstructionSettings {
-  std::string kernel = "aniso"; ///< "iso" or "aniso"
-  double voxel_size = 0.5;      ///< voxel edge in particle spacings
-  std::string format = "ply";   ///< "ply", "obj", "glb" or "stl"
-};
-
 /// A mesh collider (scene "colliders"): a static solid read from a mesh file (anything assimp
 /// reads: OBJ, STL, PLY, glTF), placed as p = translation + R (scale p_file), R = Rz Ry Rx.
 /// Its surface becomes Akinci boundary particles (with the effect "walls"), fluid is not sampled
@@ -210,7 +203,10 @@ struct Scene {
   EffectSet effects;
   TimeSettings time;
   SolverSettings solver;
-  ReconstructionSettings reconstruction;
+  /// The "reconstruction" block as JSON text ("{}" when absent). Its keys belong to the
+  /// reconstruction stage (tait::reconstruct::parse_meshing_settings reads and checks them), so
+  /// the solver only checks that it is an object.
+  std::string reconstruction = "{}";
 
   double support_radius() const { return solver.support_radius * particle_spacing; }
   /// True when face `side` (0 = min, 1 = max) of `axis` is open.

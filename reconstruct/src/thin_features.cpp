@@ -1,0 +1,113 @@
+// Thin features (thin_features.h). A slab of c >= 1/2 of width B, at any orientation, leaves
+// face-connected voxels inside it when the voxel is at most B / sqrt(2) (each lattice column
+// across the slab then holds a run of inside voxels, and neighbouring columns' runs overlap);
+// a tube of diameter B needs B / sqrt(3). Marching cubes joins face-connected inside voxels into
+// one surface, so sampling the thinnest band that finely keeps every thin feature in one piece.
+// The band is measured where a feature is thinnest across: along the kernel's shortest axis,
+// through the (smoothed) centre of a particle with a two-sided neighbourhood.
+#include "thin_features.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+namespace tait::reconstruct::detail {
+namespace {
+
+/// The isovalue of the surface (c = 1/2).
+constexpr float kIso = 0.5f;
+/// How far from a particle the band's edges are looked for, spacings: a band wider than twice
+/// this is no thin feature (a thick body's surface particle never finds the inner edge).
+constexpr double kBandReach = 2.0;
+/// Step of the march along the axis, spacings; each crossing is then placed by linear
+/// interpolation between the two samples around it (error ~ step^2 / 8 of the curvature).
+constexpr double kBandStep = 0.1;
+
+/// The colour field at x from the kernels in `list`.
+float field_at(const KernelSet& k, const std::vector<std::uint32_t>& list, const Vec3f& x) {
+  float c = 0.0f;
+  for (std::uint32_t j : list) {
+    const float d0 = x[0] - k.centre[j][0], d1 = x[1] - k.centre[j][1], d2 = x[2] - k.centre[j][2];
+    const auto& m = k.metric[j];
+    const float q2 = m[0] * d0 * d0 + m[3] * d1 * d1 + m[5] * d2 * d2 +
+                     2.0f * (m[1] * d0 * d1 + m[2] * d0 * d2 + m[4] * d1 * d2);
+    if (q2 < 1.0f) {
+      const float s = 1.0f - q2;
+      c += k.amplitude[j] * s * s * s;
+    }
+  }
+  return c;
+}
+
+/// Distance (voxels) from the centre along +-axis to where c falls below 1/2, or a negative
+/// value when it does not within reach.
+float band_edge(const KernelSet& k, const std::vector<std::uint32_t>& list, const Vec3f& x0,
+                const Vec3f& axis, float c0, float step, int steps) {
+  float previous = c0;
+  for (int s = 1; s <= steps; ++s) {
+    const float t = s * step;
+    const Vec3f x{x0[0] + t * axis[0], x0[1] + t * axis[1], x0[2] + t * axis[2]};
+    const float c = field_at(k, list, x);
+    if (c < kIso) return t - step * (kIso - c) / (previous - c); // previous >= 1/2 > c
+    previous = c;
+  }
+  return -1.0f;
+}
+
+} // namespace
+
+ThinFeatureReport measure_thin_features(const KernelSet& k, const AnisotropyResult& aniso,
+                                        const Prepared& p, const ReconstructionSettings& s) {
+  ThinFeatureReport report;
+  const std::size_t n = k.centre.size();
+  if (n == 0 || s.thin_features == ThinFeatures::off) return report;
+  const double vs = p.voxel / p.spacing; // spacings per voxel
+  float max_extent = 0.0f;
+  for (const auto& e : k.extent)
+    max_extent = std::max({max_extent, e[0], e[1], e[2]});
+  const float step = static_cast<float>(kBandStep / vs);
+  const int steps = static_cast<int>(std::ceil(kBandReach / kBandStep));
+  const float reach = steps * step + max_extent; // kernels that reach the marched segment
+  const CellIndex grid(k.centre, max_extent);
+  std::vector<float> band(n, std::numeric_limits<float>::infinity()); // voxels
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
+    std::vector<std::uint32_t> list;
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      if (!aniso.thin_candidate[i]) continue;
+      const Vec3f& x0 = k.centre[i];
+      list.clear();
+      grid.for_each_candidate(x0, reach, [&](std::uint32_t j) {
+        const float d0 = k.centre[j][0] - x0[0], d1 = k.centre[j][1] - x0[1],
+                    d2 = k.centre[j][2] - x0[2];
+        if (d0 * d0 + d1 * d1 + d2 * d2 < reach * reach) list.push_back(j);
+      });
+      const float c0 = field_at(k, list, x0);
+      if (c0 < kIso) continue; // the field does not hold this particle
+      const Vec3f up = aniso.thin_axis[i];
+      const float plus = band_edge(k, list, x0, up, c0, step, steps);
+      if (plus < 0.0f) continue; // no edge within reach: a thick body, not a thin feature
+      const Vec3f down{-up[0], -up[1], -up[2]};
+      const float minus = band_edge(k, list, x0, down, c0, step, steps);
+      if (minus < 0.0f) continue;
+      band[i] = plus + minus;
+    }
+  });
+  float thinnest = std::numeric_limits<float>::infinity();
+  for (std::size_t i = 0; i < n; ++i)
+    if (std::isfinite(band[i])) {
+      ++report.particles;
+      thinnest = std::min(thinnest, band[i]);
+    }
+  if (report.particles == 0) return report;
+  report.thinnest_band = thinnest * vs;
+  // The smallest m with (vs / m) * samples <= band, in spacings.
+  const double needed = std::ceil(vs * s.thin_band_samples / report.thinnest_band - 1e-9);
+  report.refinement = static_cast<int>(std::clamp(needed, 1.0, double(s.max_refinement)));
+  report.limited = needed > s.max_refinement;
+  return report;
+}
+
+} // namespace tait::reconstruct::detail

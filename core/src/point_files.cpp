@@ -63,6 +63,55 @@ bool read_binary_scalar(std::istream& in, const std::string& type, bool little_e
   return false;
 }
 
+// A binary scalar of the named type from memory, as double (the fast path of whole binary
+// records; read_binary_scalar's types and byte order). `type_code` is from scalar_code.
+int scalar_code(const std::string& type) {
+  if (type == "float" || type == "float32") return 0;
+  if (type == "double" || type == "float64") return 1;
+  if (type == "char" || type == "int8") return 2;
+  if (type == "uchar" || type == "uint8" || type == "unsigned_char") return 3;
+  if (type == "short" || type == "int16") return 4;
+  if (type == "ushort" || type == "uint16" || type == "unsigned_short") return 5;
+  if (type == "int" || type == "int32") return 6;
+  if (type == "uint" || type == "uint32" || type == "unsigned_int") return 7;
+  if (type == "long" || type == "vtktypeint64" || type == "vtkIdType" || type == "int64") return 8;
+  return 9; // uint64
+}
+
+double decode_scalar(const unsigned char* p, int type_code, bool little_endian) {
+  auto get = [&](auto tag) {
+    using T = decltype(tag);
+    unsigned char bytes[sizeof(T)];
+    std::memcpy(bytes, p, sizeof(T));
+    if (little_endian != host_is_little_endian()) std::reverse(bytes, bytes + sizeof(T));
+    T v;
+    std::memcpy(&v, bytes, sizeof(T));
+    return static_cast<double>(v);
+  };
+  switch (type_code) {
+  case 0:
+    return get(float{});
+  case 1:
+    return get(double{});
+  case 2:
+    return get(std::int8_t{});
+  case 3:
+    return get(std::uint8_t{});
+  case 4:
+    return get(std::int16_t{});
+  case 5:
+    return get(std::uint16_t{});
+  case 6:
+    return get(std::int32_t{});
+  case 7:
+    return get(std::uint32_t{});
+  case 8:
+    return get(std::int64_t{});
+  default:
+    return get(std::uint64_t{});
+  }
+}
+
 bool known_type(const std::string& type) {
   static const char* names[] = {"float",         "float32",        "double",       "float64",
                                 "char",          "int8",           "uchar",        "uint8",
@@ -347,6 +396,34 @@ ParticleFrame read_ply(const std::string& path) {
     std::vector<std::vector<double>*> targets;
     for (Slot s : slots)
       targets.push_back(s == Slot::none ? nullptr : &columns.column(s));
+    bool has_lists = false;
+    for (const auto& property : element.properties)
+      has_lists = has_lists || !property.count_type.empty();
+    if (!ascii && !has_lists) {
+      // Fixed-size binary records: the element's bytes in one read, decoded from memory (a
+      // value at a time through the stream cost 0.3 s per million points).
+      std::vector<unsigned char> block(entries * record_bytes);
+      in.read(reinterpret_cast<char*>(block.data()), static_cast<std::streamsize>(block.size()));
+      if (static_cast<std::size_t>(in.gcount()) != block.size())
+        throw InputError(path + ": element '" + element.name + "' ends after " +
+                         std::to_string(static_cast<std::size_t>(in.gcount()) / record_bytes) +
+                         " of " + std::to_string(element.count) + " entries (file truncated)");
+      std::vector<int> codes;
+      std::vector<std::size_t> offsets;
+      std::size_t offset = 0;
+      for (const auto& property : element.properties) {
+        codes.push_back(scalar_code(property.type));
+        offsets.push_back(offset);
+        offset += scalar_size(property.type);
+      }
+      for (std::size_t i = 0; i < entries; ++i) {
+        const unsigned char* record = block.data() + i * record_bytes;
+        for (std::size_t k = 0; k < element.properties.size(); ++k)
+          if (targets[k]) (*targets[k])[i] = decode_scalar(record + offsets[k], codes[k], little);
+      }
+      if (is_vertex) break;
+      continue;
+    }
     for (std::size_t i = 0; i < entries; ++i) {
       std::istringstream words;
       if (ascii) {

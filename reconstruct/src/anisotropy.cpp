@@ -283,8 +283,12 @@ std::size_t kernel_pass(const Neighbourhoods& nb, const ReconstructionSettings& 
         }
       }
       aniso[slot] = use_aniso;
-      out.thin_candidate[i] = use_aniso;
-      out.thin_axis[i] = {float(R(0, 0)), float(R(1, 0)), float(R(2, 0))};
+      // Thin features have a two-sided neighbourhood (a short mean offset); a free surface's
+      // particles (long offset) bound a thick body, whose band has no inner edge: leaving them
+      // out is what keeps the measurement cheap in thick scenes.
+      const auto& o = mo.offset[slot];
+      out.thin_candidate[i] =
+          use_aniso && o[0] * o[0] + o[1] * o[1] + o[2] * o[2] < kSurfacePull * kSurfacePull;
       // M = G^T G = (1/h^2) R Sigma~^-2 R^T, det G = 1 / (h^3 prod Sigma~), voxel units.
       Eigen::Vector3d inv2;
       for (int a = 0; a < 3; ++a)
@@ -316,7 +320,6 @@ AnisotropyResult set_anisotropic(KernelSet& k, const ReconstructionSettings& s, 
   const Neighbourhoods nb(s, p);
   AnisotropyResult out;
   out.thin_candidate.assign(nb.n, 0);
-  out.thin_axis.assign(nb.n, {0.0f, 0.0f, 0.0f});
   Moments mo(nb.n);
   const bool interior = s.interior_support_radius > 0.0;
   // Deep cells first (cheap): their particles skip the neighbour passes.

@@ -17,11 +17,11 @@ namespace tait::reconstruct::detail {
 struct AnisotropyResult {
   /// Particles with an anisotropic kernel (>= N_eps neighbours) or the interior kernel.
   std::size_t anisotropic = 0;
-  /// 1 for a particle whose kernel may hold a thin sheet or filament: anisotropic and not deep
-  /// (a thick body's surface particle is one too, but finds no inner edge of its band).
+  /// 1 for a particle whose kernel may hold a thin sheet or filament: anisotropic, not deep,
+  /// and with a two-sided neighbourhood (mean offset under kSurfacePull). A sheet's rim is
+  /// one-sided and left out: where its band tapers, the speck clean-up takes what the grid
+  /// leaves.
   std::vector<std::uint8_t> thin_candidate;
-  /// The kernel's thinnest axis (unit vector), for thin candidates.
-  std::vector<Vec3f> thin_axis;
 };
 
 /// Sets kernels.centre (smoothed, eq. 6), metric, amplitude and extent of every particle of p

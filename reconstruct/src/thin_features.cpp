@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Eigenvalues>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -57,6 +58,16 @@ float band_edge(const KernelSet& k, const std::vector<std::uint32_t>& list, cons
   return -1.0f;
 }
 
+/// The kernel's thinnest axis: the eigenvector of its metric M = G^T G with the largest
+/// eigenvalue (computed here, for the few candidates, rather than kept for every particle).
+Vec3f thinnest_axis(const std::array<float, 6>& m) {
+  Eigen::Matrix3d M;
+  M << m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5];
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(M);
+  const Eigen::Vector3d axis = eig.eigenvectors().col(2); // eigenvalues ascending
+  return {float(axis[0]), float(axis[1]), float(axis[2])};
+}
+
 } // namespace
 
 ThinFeatureReport measure_thin_features(const KernelSet& k, const AnisotropyResult& aniso,
@@ -86,7 +97,7 @@ ThinFeatureReport measure_thin_features(const KernelSet& k, const AnisotropyResu
       });
       const float c0 = field_at(k, list, x0);
       if (c0 < kIso) continue; // the field does not hold this particle
-      const Vec3f up = aniso.thin_axis[i];
+      const Vec3f up = thinnest_axis(k.metric[i]);
       const float plus = band_edge(k, list, x0, up, c0, step, steps);
       if (plus < 0.0f) continue; // no edge within reach: a thick body, not a thin feature
       const Vec3f down{-up[0], -up[1], -up[2]};

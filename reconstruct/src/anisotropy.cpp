@@ -39,6 +39,12 @@ constexpr double kDeepPull = 0.1;
 /// Neighbourhood fill (fraction of a full lattice one) from which a particle with a short pull
 /// (< kSurfacePull) counts as below the free-surface layers.
 constexpr double kBelowSurfaceFill = 0.85;
+/// Largest neighbourhood fill (fraction of a full lattice neighbourhood within r_i) of a thin
+/// candidate: a sheet two particles thick fills about 0.3 of it (2 layers of a disc of radius
+/// r_i against the ball), one particle thick about 0.15, a line 0.02; a body three or more
+/// layers thick has a c >= 1/2 band of over 2 spacings, which never needs refining at the
+/// default voxel. Keeps the band measurement to the few particles that can need it.
+constexpr double kThinFill = 0.35;
 /// k_s in Yu & Turk's units: their covariance scale for a full neighbourhood (see k_s).
 constexpr double kPaperKs = 1400.0;
 
@@ -252,6 +258,7 @@ std::size_t kernel_pass(const Neighbourhoods& nb, const ReconstructionSettings& 
   const double h_interior_vox = s.interior_support_radius / nb.vs;
   const double sigma_ref = lattice_reference(nb.r);
   const double ks = s.k_s / (kPaperKs * sigma_ref); // 1 / spacing^2
+  const double thin_count = kThinFill * lattice_count(nb.r);
   const auto& order = nb.grid.order();
   std::vector<std::uint8_t> aniso(nb.n, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nb.n, 256), [&](const auto& range) {
@@ -287,8 +294,8 @@ std::size_t kernel_pass(const Neighbourhoods& nb, const ReconstructionSettings& 
       // particles (long offset) bound a thick body, whose band has no inner edge: leaving them
       // out is what keeps the measurement cheap in thick scenes.
       const auto& o = mo.offset[slot];
-      out.thin_candidate[i] =
-          use_aniso && o[0] * o[0] + o[1] * o[1] + o[2] * o[2] < kSurfacePull * kSurfacePull;
+      out.thin_candidate[i] = use_aniso && mo.count[slot] < thin_count &&
+                              o[0] * o[0] + o[1] * o[1] + o[2] * o[2] < kSurfacePull * kSurfacePull;
       // M = G^T G = (1/h^2) R Sigma~^-2 R^T, det G = 1 / (h^3 prod Sigma~), voxel units.
       Eigen::Vector3d inv2;
       for (int a = 0; a < 3; ++a)

@@ -18,7 +18,8 @@ struct AnisotropyResult {
   /// Particles with an anisotropic kernel (>= N_eps neighbours) or the interior kernel.
   std::size_t anisotropic = 0;
   /// 1 for a particle whose kernel may hold a thin sheet or filament: anisotropic, not deep,
-  /// and with a two-sided neighbourhood (mean offset under kSurfacePull). A sheet's rim is
+  /// with a two-sided neighbourhood (mean offset under kSurfacePull) that fills at most
+  /// kThinFill of a full one (a sheet at most two particles thick, or a filament). A sheet's rim is
   /// one-sided and left out: where its band tapers, the speck clean-up takes what the grid
   /// leaves.
   std::vector<std::uint8_t> thin_candidate;

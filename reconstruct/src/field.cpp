@@ -6,14 +6,11 @@
 #include <limits>
 #include <memory>
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
-
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
+#include "lanes.h"
 #include "tait/errors.h"
 
 namespace tait::reconstruct::detail {
@@ -40,6 +37,76 @@ inline int ceil_int(float v) {
 
 /// Velocity of kernels that carry none.
 constexpr float kZero3[3] = {0.0f, 0.0f, 0.0f};
+
+/// Adds kernel i to the dense leaf buffers of the leaf at `origin` (voxel coordinates of its
+/// first voxel); returns false when the kernel's box misses the leaf. `vel` is null without
+/// velocities. Rows run along z, the leaf's contiguous axis, and are evaluated whole: the 8
+/// voxels of a leaf row (or the half of them the kernel's box reaches) as two 4-lane vectors,
+/// q^2(z) = a + 2 b dz + m_zz dz^2, weight amp * max(0, 1 - q^2)^3 (0 outside the ellipsoid, so
+/// no per-row span and no data-dependent branch inside a row).
+bool splat(const KernelSet& kernels, std::uint32_t i, const std::array<int, 3>& origin,
+           float* value, float (*vel)[kLeafDim * kLeafDim * kLeafDim]) {
+  const int ox = origin[0], oy = origin[1], oz = origin[2];
+  const float* c = kernels.centre[i].data();
+  const float* e = kernels.extent[i].data();
+  const int x0 = std::max(ox, ceil_int(c[0] - e[0]));
+  const int x1 = std::min(ox + kLeafDim - 1, floor_int(c[0] + e[0]));
+  const int y0 = std::max(oy, ceil_int(c[1] - e[1]));
+  const int y1 = std::min(oy + kLeafDim - 1, floor_int(c[1] + e[1]));
+  const int z0 = std::max(oz, ceil_int(c[2] - e[2]));
+  const int z1 = std::min(oz + kLeafDim - 1, floor_int(c[2] + e[2]));
+  if (x0 > x1 || y0 > y1 || z0 > z1) return false;
+  const float* m = kernels.metric[i].data(); // xx xy xz yy yz zz
+  const float* v = vel ? kernels.velocity[i].data() : kZero3;
+  const bool lo_half = z0 - oz < kLeafDim / 2, hi_half = z1 - oz >= kLeafDim / 2;
+  // Rows of a column x: the y-span of the ellipsoid's shadow on the x-y plane, whose matrix is
+  // the Schur complement S = M_xy - m_z m_z^T / m_zz.
+  const float inv_zz = 1.0f / m[5];
+  const float sxx = m[0] - m[2] * m[2] * inv_zz, sxy = m[1] - m[2] * m[4] * inv_zz,
+              syy = m[3] - m[4] * m[4] * inv_zz;
+  const bool shadow = syy > 0.0f && std::isfinite(syy) && std::isfinite(sxy);
+  const float inv_yy = shadow ? 1.0f / syy : 0.0f;
+  float dz[kLeafDim], pz[kLeafDim];
+  for (int k = 0; k < kLeafDim; ++k) {
+    dz[k] = static_cast<float>(oz + k) - c[2];
+    pz[k] = m[5] * dz[k] * dz[k];
+  }
+  const F4 DZ[2] = {F4::load(dz), F4::load(dz + 4)}, PZ[2] = {F4::load(pz), F4::load(pz + 4)};
+  const F4 AMP = F4::all(kernels.amplitude[i]), ONE = F4::all(1.0f), ZERO = F4::all(0.0f);
+  const F4 V[3] = {F4::all(v[0]), F4::all(v[1]), F4::all(v[2])};
+  for (int x = x0; x <= x1; ++x) {
+    const float dx = static_cast<float>(x) - c[0];
+    int ya = y0, yb = y1;
+    if (shadow) {
+      const float h = sxy * dx;
+      const float disc = h * h - syy * (sxx * dx * dx - 1.0f);
+      if (disc <= 0.0f) continue;
+      const float half = std::sqrt(disc) * inv_yy, mid = c[1] - h * inv_yy;
+      // kShadowSlack: float rounding must never drop a row the ellipsoid reaches (a row too
+      // many only adds zeros).
+      ya = std::max(y0, ceil_int(mid - half - kShadowSlack));
+      yb = std::min(y1, floor_int(mid + half + kShadowSlack));
+    }
+    for (int y = ya; y <= yb; ++y) {
+      const float dy = static_cast<float>(y) - c[1];
+      const F4 A = F4::all(m[0] * dx * dx + 2.0f * m[1] * dx * dy + m[3] * dy * dy);
+      const F4 B2 = F4::all(2.0f * (m[2] * dx + m[4] * dy));
+      const int base = (x - ox) * kLeafDim * kLeafDim + (y - oy) * kLeafDim;
+      for (int half = 0; half < 2; ++half) {
+        if (!(half == 0 ? lo_half : hi_half)) continue;
+        const int at = base + 4 * half;
+        const F4 q2 = (A + B2 * DZ[half]) + PZ[half];
+        const F4 sq = max(ZERO, ONE - q2);
+        const F4 w = AMP * ((sq * sq) * sq);
+        (F4::load(value + at) + w).store(value + at);
+        if (vel)
+          for (int k = 0; k < 3; ++k)
+            (F4::load(vel[k] + at) + w * V[k]).store(vel[k] + at);
+      }
+    }
+  }
+  return true;
+}
 
 } // namespace
 
@@ -155,88 +222,7 @@ Field rasterise(const KernelSet& kernels) {
                                   floor_int((oy + kLeafDim - 1 + max_extent) / cell),
                                   floor_int((oz + kLeafDim - 1 + max_extent) / cell)};
       sources.for_each_in_cells(from, to, [&](std::uint32_t i) {
-        const float* c = kernels.centre[i].data();
-        const float* e = kernels.extent[i].data();
-        const int x0 = std::max(ox, ceil_int(c[0] - e[0]));
-        const int x1 = std::min(ox + kLeafDim - 1, floor_int(c[0] + e[0]));
-        const int y0 = std::max(oy, ceil_int(c[1] - e[1]));
-        const int y1 = std::min(oy + kLeafDim - 1, floor_int(c[1] + e[1]));
-        const int z0 = std::max(oz, ceil_int(c[2] - e[2]));
-        const int z1 = std::min(oz + kLeafDim - 1, floor_int(c[2] + e[2]));
-        if (x0 > x1 || y0 > y1 || z0 > z1) return;
-        touched = true;
-        const float* m = kernels.metric[i].data(); // xx xy xz yy yz zz
-        const float amp = kernels.amplitude[i];
-        const float* v = with_velocity ? kernels.velocity[i].data() : kZero3;
-        // Rows run along z, the leaf's contiguous axis, and are evaluated whole: the 8 voxels
-        // of a leaf row (or the half of them the kernel's box reaches) as two 4-lane vectors,
-        // q^2(z) = a + 2 b dz + m_zz dz^2, weight amp * max(0, 1 - q^2)^3 (0 outside the
-        // ellipsoid, so no per-row span and no data-dependent branch inside a row).
-        const bool lo_half = z0 - oz < kLeafDim / 2, hi_half = z1 - oz >= kLeafDim / 2;
-        // Rows of a column x: the y-span of the ellipsoid's shadow on the x-y plane, whose
-        // matrix is the Schur complement S = M_xy - m_z m_z^T / m_zz.
-        const float inv_zz = 1.0f / m[5];
-        const float sxx = m[0] - m[2] * m[2] * inv_zz, sxy = m[1] - m[2] * m[4] * inv_zz,
-                    syy = m[3] - m[4] * m[4] * inv_zz;
-        const bool shadow = syy > 0.0f && std::isfinite(syy) && std::isfinite(sxy);
-        const float inv_yy = shadow ? 1.0f / syy : 0.0f;
-        float dz[kLeafDim], pz[kLeafDim];
-        for (int k = 0; k < kLeafDim; ++k) {
-          dz[k] = static_cast<float>(oz + k) - c[2];
-          pz[k] = m[5] * dz[k] * dz[k];
-        }
-#if defined(__SSE2__)
-        const __m128 DZ[2] = {_mm_loadu_ps(dz), _mm_loadu_ps(dz + 4)};
-        const __m128 PZ[2] = {_mm_loadu_ps(pz), _mm_loadu_ps(pz + 4)};
-        const __m128 AMP = _mm_set1_ps(amp), ONE = _mm_set1_ps(1.0f), ZERO = _mm_setzero_ps();
-        const __m128 V0 = _mm_set1_ps(v[0]), V1 = _mm_set1_ps(v[1]), V2 = _mm_set1_ps(v[2]);
-#endif
-        for (int x = x0; x <= x1; ++x) {
-          const float dx = static_cast<float>(x) - c[0];
-          int ya = y0, yb = y1;
-          if (shadow) {
-            const float h = sxy * dx;
-            const float disc = h * h - syy * (sxx * dx * dx - 1.0f);
-            if (disc <= 0.0f) continue;
-            const float half = std::sqrt(disc) * inv_yy, mid = c[1] - h * inv_yy;
-            // kShadowSlack: float rounding must never drop a row the ellipsoid reaches (a row
-            // too many only adds zeros).
-            ya = std::max(y0, ceil_int(mid - half - kShadowSlack));
-            yb = std::min(y1, floor_int(mid + half + kShadowSlack));
-          }
-          for (int y = ya; y <= yb; ++y) {
-            const float dy = static_cast<float>(y) - c[1];
-            const float a = m[0] * dx * dx + 2.0f * m[1] * dx * dy + m[3] * dy * dy;
-            const float b2 = 2.0f * (m[2] * dx + m[4] * dy);
-            const int base = (x - ox) * kLeafDim * kLeafDim + (y - oy) * kLeafDim;
-            for (int half = 0; half < 2; ++half) {
-              if (!(half == 0 ? lo_half : hi_half)) continue;
-              const int at = base + 4 * half;
-#if defined(__SSE2__)
-              const __m128 q2 = _mm_add_ps(
-                  _mm_add_ps(_mm_set1_ps(a), _mm_mul_ps(_mm_set1_ps(b2), DZ[half])), PZ[half]);
-              const __m128 sq = _mm_max_ps(ZERO, _mm_sub_ps(ONE, q2));
-              const __m128 w = _mm_mul_ps(AMP, _mm_mul_ps(_mm_mul_ps(sq, sq), sq));
-              _mm_store_ps(value + at, _mm_add_ps(_mm_load_ps(value + at), w));
-              if (with_velocity) {
-                _mm_store_ps(vel[0] + at, _mm_add_ps(_mm_load_ps(vel[0] + at), _mm_mul_ps(w, V0)));
-                _mm_store_ps(vel[1] + at, _mm_add_ps(_mm_load_ps(vel[1] + at), _mm_mul_ps(w, V1)));
-                _mm_store_ps(vel[2] + at, _mm_add_ps(_mm_load_ps(vel[2] + at), _mm_mul_ps(w, V2)));
-              }
-#else
-              for (int l = 0; l < 4; ++l) {
-                const float q2 = (a + b2 * dz[4 * half + l]) + pz[4 * half + l];
-                const float sq = std::max(0.0f, 1.0f - q2);
-                const float w = amp * ((sq * sq) * sq);
-                value[at + l] += w;
-                if (with_velocity)
-                  for (int k = 0; k < 3; ++k)
-                    vel[k][at + l] += w * v[k];
-              }
-#endif
-            }
-          }
-        }
+        touched = splat(kernels, i, {ox, oy, oz}, value, with_velocity ? vel : nullptr) || touched;
       });
       if (!touched) continue;
       std::size_t count = 0;

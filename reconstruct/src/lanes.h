@@ -27,6 +27,9 @@ struct F4 {
   static F4 load(const float* p) {
     return {_mm_loadu_ps(p)};
   }
+  void store(float* p) const {
+    _mm_storeu_ps(p, v);
+  }
   friend F4 operator+(F4 a, F4 b) {
     return {_mm_add_ps(a.v, b.v)};
   }
@@ -62,6 +65,10 @@ struct F4 {
   }
   static F4 load(const float* p) {
     return {{p[0], p[1], p[2], p[3]}};
+  }
+  void store(float* p) const {
+    for (int l = 0; l < kLanes; ++l)
+      p[l] = v[l];
   }
   template <typename Op> static F4 map(F4 a, F4 b, Op op) {
     return {{op(a.v[0], b.v[0]), op(a.v[1], b.v[1]), op(a.v[2], b.v[2]), op(a.v[3], b.v[3])}};

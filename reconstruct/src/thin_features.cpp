@@ -20,9 +20,13 @@ namespace {
 
 /// The isovalue of the surface (c = 1/2).
 constexpr float kIso = 0.5f;
-/// How far from a particle the band's edges are looked for, spacings: a band wider than twice
-/// this is no thin feature (a thick body's surface particle never finds the inner edge).
-constexpr double kBandReach = 2.0;
+/// Least peak of c for a thin feature the refinement must hold: 20% above the isovalue. The
+/// thinnest features SPH holds at rest peak well above it (a one-particle sheet at 0.88-0.91, a
+/// line of particles at 0.69); a peak closer to 1/2 is a sheet tearing or a filament pinching
+/// off, whose band narrows to nothing (0.23 spacings at a peak of 0.55 in the crown splash) and
+/// would ask for an unbounded refinement. Such a feature is still meshed, at the voxel the others
+/// chose.
+constexpr float kHeldPeak = 0.6f;
 /// Step of the march along the axis, spacings; each crossing is then placed by linear
 /// interpolation between the two samples around it (error ~ step^2 / 8 of the curvature).
 constexpr double kBandStep = 0.1;
@@ -80,23 +84,29 @@ ThinFeatureReport measure_thin_features(const KernelSet& k, const AnisotropyResu
   for (const auto& e : k.extent)
     max_extent = std::max({max_extent, e[0], e[1], e[2]});
   const float step = static_cast<float>(kBandStep / vs);
-  const int steps = static_cast<int>(std::ceil(kBandReach / kBandStep));
-  const float reach = steps * step + max_extent; // kernels that reach the marched segment
-  const CellIndex grid(k.centre, max_extent);
+  // A band wider than thin_band_samples coarse voxels needs no refinement, so each edge is
+  // looked for that far from the particle at most (a thick body's surface particle stops there,
+  // finding no inner edge).
+  const double coarse = effective_voxel_size(s); // spacings
+  const int steps = static_cast<int>(std::ceil(s.thin_band_samples * coarse / kBandStep));
+  const float segment = steps * step; // voxels
+  const CellIndex grid(k.centre, std::max(max_extent, 1.0f));
   std::vector<float> band(n, std::numeric_limits<float>::infinity()); // voxels
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
     std::vector<std::uint32_t> list;
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
       if (!aniso.thin_candidate[i]) continue;
       const Vec3f& x0 = k.centre[i];
+      // The kernels that can reach the marched segment: centre within segment + their extent.
       list.clear();
-      grid.for_each_candidate(x0, reach, [&](std::uint32_t j) {
+      grid.for_each_candidate(x0, segment + max_extent, [&](std::uint32_t j) {
         const float d0 = k.centre[j][0] - x0[0], d1 = k.centre[j][1] - x0[1],
                     d2 = k.centre[j][2] - x0[2];
-        if (d0 * d0 + d1 * d1 + d2 * d2 < reach * reach) list.push_back(j);
+        const float e = std::max({k.extent[j][0], k.extent[j][1], k.extent[j][2]}) + segment;
+        if (d0 * d0 + d1 * d1 + d2 * d2 < e * e) list.push_back(j);
       });
       const float c0 = field_at(k, list, x0);
-      if (c0 < kIso) continue; // the field does not hold this particle
+      if (c0 < kHeldPeak) continue; // not held, or held too weakly to bound (see kHeldPeak)
       const Vec3f up = thinnest_axis(k.metric[i]);
       const float plus = band_edge(k, list, x0, up, c0, step, steps);
       if (plus < 0.0f) continue; // no edge within reach: a thick body, not a thin feature

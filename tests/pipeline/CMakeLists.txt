@@ -8,6 +8,10 @@ target_include_directories(test_preview PRIVATE ${PROJECT_SOURCE_DIR}/tests/core
 tait_add_test(test_batch SOURCES test_batch.cpp LIBS tait_pipeline util)
 
 tait_add_test(test_end_to_end SOURCES test_end_to_end.cpp LIBS tait_core tait_reconstruct)
+# The shipped crown splash meshed with its own settings: the rim sheet in one piece (~30 s).
+tait_add_test(test_crown_splash SOURCES test_crown_splash.cpp
+  LIBS tait_core tait_reconstruct nlohmann_json::nlohmann_json)
+add_dependencies(test_crown_splash tait)
 add_dependencies(test_end_to_end tait)
 target_include_directories(test_end_to_end PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
 

@@ -67,17 +67,16 @@ std::size_t remove_specks(TriangleMesh& mesh, double min_volume) {
   kept.reserve(mesh.triangles.size());
   for (const auto& t : mesh.triangles)
     if (std::abs(volume[find(t[0])]) >= min_volume) kept.push_back(t);
-  // Drop the vertices no kept face uses.
-  std::vector<std::uint32_t> remap(nv, UINT32_MAX);
-  std::uint32_t next = 0;
-  for (auto& t : kept)
-    for (auto& v : t) {
-      if (remap[v] == UINT32_MAX) remap[v] = 0; // mark used
-    }
+  // Drop the vertices no kept face uses; the others keep their order.
+  std::vector<std::uint8_t> used(nv, 0);
+  for (const auto& t : kept)
+    for (auto v : t)
+      used[v] = 1;
+  std::vector<std::uint32_t> remap(nv, 0);
   std::vector<std::array<double, 3>> positions;
   for (std::size_t i = 0; i < nv; ++i)
-    if (remap[i] != UINT32_MAX) {
-      remap[i] = next++;
+    if (used[i]) {
+      remap[i] = static_cast<std::uint32_t>(positions.size());
       positions.push_back(mesh.positions[i]);
     }
   for (auto& t : kept)

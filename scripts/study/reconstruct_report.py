@@ -35,21 +35,18 @@ METHOD_LABEL = {key: label for key, _, label in METHODS}
 
 # What each shipped_default value of the CSV means (the command that uses it).
 DEFAULT_LABEL = {
-    "run": "`tait run` default (scene block)",
-    "reconstruct": "`tait reconstruct` default",
-    "reconstruct_aniso": "`tait reconstruct --kernel aniso` default",
+    "default": "shipped default (the library's, which every command starts from)",
+    "iso_default": "`--kernel iso` default",
 }
 # Where each default's label goes (offset in points, horizontal alignment), so that defaults
 # close together on a plot do not write over each other.
 DEFAULT_OFFSET = {
-    "run": ((9, 7), "left"),
-    "reconstruct": ((9, -13), "left"),
-    "reconstruct_aniso": ((-9, -15), "right"),
+    "default": ((9, 7), "left"),
+    "iso_default": ((9, -13), "left"),
 }
 DEFAULT_SHORT = {
-    "run": "tait run default",
-    "reconstruct": "tait reconstruct default",
-    "reconstruct_aniso": "reconstruct --kernel aniso default",
+    "default": "default",
+    "iso_default": "--kernel iso default",
 }
 
 SHAPE_TITLE = {
@@ -518,3 +515,41 @@ if __name__ == "__main__":
     import sys
 
     print(section(sys.argv[1] if len(sys.argv) > 1 else "."))
+
+
+THIN_CSV = "reconstruction_thin.csv"
+
+
+def thin_section(directory):
+    """The thin-feature sweep (reconstruction_thin.csv) as a markdown section."""
+    path = os.path.join(directory, THIN_CSV)
+    if not os.path.exists(path):
+        return ""
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return ""
+    groups = {}
+    for r in rows:
+        groups.setdefault((r["kernel"], r["thin_features"], float(r["voxel_size"])), []).append(r)
+    md = ["## Reconstruction: thin sheets", "",
+          "A one-particle sheet, 40 x 40 at 1 cm, at tilts 0, 10, 30 and 45 degrees about z and "
+          "a generic orientation, each at several offsets against the voxel lattice "
+          f"({len(rows)} cases; docs/reconstruction.md, \"Thin features\"). A case is whole "
+          "when its mesh is one closed, manifold component; area is against twice the sheet's.",
+          "",
+          "| kernel | thin_features | voxel (dx) | whole | worst pieces | area ratio | voxel used (dx) | mean s |",
+          "|---|---|---|---|---|---|---|---|"]
+    for (kernel, thin, voxel), v in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1], -kv[0][2])):
+        whole = sum(1 for r in v if r["components"] == "1" and r["closed"] == "yes"
+                    and r["manifold"] == "yes")
+        worst = max(int(r["components"]) for r in v)
+        areas = [float(r["area_ratio"]) for r in v]
+        used = sorted({float(r["voxel_used"]) for r in v})
+        secs = sum(float(r["seconds"]) for r in v) / len(v)
+        star = " ★" if any(r["shipped_default"] == "default" for r in v) else ""
+        md.append(f"| {kernel} | {thin}{star} | {g(voxel)} | {whole}/{len(v)} | {worst} | "
+                  f"{g(min(areas))}–{g(max(areas))} | {', '.join(g(u) for u in used)} | "
+                  f"{g(secs, 2)} |")
+    md += ["", "★ the shipped default."]
+    return "\n".join(md) + "\n"

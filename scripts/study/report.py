@@ -851,6 +851,9 @@ def reconstruction_section(directory, md):
     text = module.section(directory)
     if text:
         md.append(text.rstrip() + "\n")
+    thin = module.thin_section(directory)
+    if thin:
+        md.append(thin.rstrip() + "\n")
 
 
 def header(directory, study, md):

@@ -18,15 +18,14 @@ namespace tait {
 namespace {
 
 namespace fs = std::filesystem;
+using test::files_in;
 using test::kTinyFrames;
 using test::kTinyScene;
-using test::files_in;
 using test::run_tait;
 
 nlohmann::json read_json(const std::string& path) {
   return nlohmann::json::parse(test::slurp(path));
 }
-
 
 // Simulates the tiny scene once per test binary run into a shared folder.
 class EndToEnd : public ::testing::Test {
@@ -273,6 +272,56 @@ TEST_F(EndToEnd, RunSimulatesAndReconstructsAsTheSceneSays) {
   // The cache of `run` is the cache of `simulate`: same scene, same bytes.
   for (const auto& [index, path] : cache::list_frames(cache_))
     EXPECT_EQ(test::slurp(path), test::slurp(out + "/cache/" + cache::frame_file_name(index)));
+}
+
+// One set of meshing settings: the scene's block overrides the library's defaults field by
+// field, for `tait run` and for `tait reconstruct --scene`, and the command line overrides both;
+// what is not given stays the default (here the kernel, aniso).
+TEST_F(EndToEnd, EveryCommandMeshesWithTheScenesBlockOverTheDefaults) {
+  std::string text = test::slurp(scene_);
+  const std::string block =
+      R"("reconstruction": {"kernel": "aniso", "voxel_size": 0.5, "format": "ply"})";
+  ASSERT_NE(text.find(block), std::string::npos);
+  text.replace(text.find(block), block.size(),
+               R"("reconstruction": {"format": "obj", "thin_features": "off", "voxel_size": 0.9})");
+  const std::string scene = dir_->file("block.json");
+  write_file_atomically(scene, text);
+
+  const std::string out = dir_->file("block_run");
+  auto result =
+      run_tait("run '" + scene + "' -o '" + out + "' --frames 2 --quiet", dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  EXPECT_EQ(files_in(out + "/mesh", ".obj").size(), 2u);
+  auto report = read_json(out + "/mesh/report.json");
+  EXPECT_EQ(report["kernel"].get<std::string>(), "aniso"); // the default: not in the block
+  EXPECT_EQ(report["thin_features"].get<std::string>(), "off");
+  EXPECT_DOUBLE_EQ(report["voxel_size_spacings"].get<double>(), 0.9);
+
+  const std::string mesh = dir_->file("block_mesh");
+  result = run_tait("reconstruct '" + out + "/cache' -o '" + mesh + "' --scene '" + scene +
+                        "' --kernel iso --quiet",
+                    dir_->path().string());
+  ASSERT_EQ(result.status, 0) << result.err;
+  EXPECT_EQ(files_in(mesh, ".obj").size(), 2u);
+  report = read_json(mesh + "/report.json");
+  EXPECT_EQ(report["kernel"].get<std::string>(), "iso"); // the command line over the block
+  EXPECT_EQ(report["thin_features"].get<std::string>(), "off");
+  EXPECT_DOUBLE_EQ(report["voxel_size_spacings"].get<double>(), 0.9);
+  for (const auto& frame : report["frames"]) {
+    EXPECT_EQ(frame["refinement"].get<int>(), 1);
+    EXPECT_GT(frame["voxel_size"].get<double>(), 0.0);
+  }
+
+  // A bad key in the block stops the run before anything is simulated, naming the key.
+  text.replace(text.find("\"thin_features\""), 15, "\"thin_feature\"");
+  write_file_atomically(scene, text);
+  result = run_tait("simulate '" + scene + "' -o '" + dir_->file("bad_block") + "' --quiet",
+                    dir_->path().string());
+  EXPECT_EQ(result.status, 2);
+  EXPECT_NE(result.err.find("reconstruction.thin_feature: unknown key (did you mean "
+                            "\"thin_features\"?)"),
+            std::string::npos)
+      << result.err;
 }
 
 // Particle counts that change per frame: an emitter adds fluid (fresh ids) while an open face

@@ -147,27 +147,11 @@ CellIndex::CellIndex(const std::vector<Vec3f>& points, float cell) : cell_(cell)
   start_.push_back(static_cast<std::uint32_t>(n));
 }
 
-Field rasterise(const KernelSet& kernels) {
-  Field field;
-  field.colour = openvdb::FloatGrid::create(0.0f);
-  field.colour->setName("density");
-  const bool with_velocity = !kernels.velocity.empty();
-  if (with_velocity) {
-    field.velocity = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
-    field.velocity->setName("v");
-  }
-  const std::size_t n = kernels.centre.size();
-  if (n == 0) return field;
+namespace {
 
-  float max_extent = 0.0f;
-  for (const auto& e : kernels.extent)
-    max_extent = std::max({max_extent, e[0], e[1], e[2]});
-  // Kernels bucketed by centre into cells about one kernel radius wide, so a leaf visits only
-  // the cells whose kernels can reach it.
-  const int cell = std::clamp(static_cast<int>(std::lround(max_extent)), 2, kLeafDim);
-  const CellIndex sources(kernels.centre, static_cast<float>(cell));
-
-  // Target leaves: every leaf some kernel's box reaches (union of per-source-leaf boxes).
+/// Every leaf some kernel's box reaches (the union of each source cell's box of leaves), as
+/// (z, y, x) leaf coordinates, sorted and unique.
+std::vector<std::array<int, 3>> target_leaves(const KernelSet& kernels, const CellIndex& sources) {
   const std::size_t ns = sources.keys().size();
   std::vector<std::array<int, 6>> boxes(ns);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ns, 64), [&](const auto& r) {
@@ -194,6 +178,32 @@ Field rasterise(const KernelSet& kernels) {
           targets.push_back({z, y, x});
   tbb::parallel_sort(targets.begin(), targets.end());
   targets.erase(std::unique(targets.begin(), targets.end()), targets.end());
+  return targets;
+}
+
+} // namespace
+
+Field rasterise(const KernelSet& kernels) {
+  Field field;
+  field.colour = openvdb::FloatGrid::create(0.0f);
+  field.colour->setName("density");
+  const bool with_velocity = !kernels.velocity.empty();
+  if (with_velocity) {
+    field.velocity = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+    field.velocity->setName("v");
+  }
+  const std::size_t n = kernels.centre.size();
+  if (n == 0) return field;
+
+  float max_extent = 0.0f;
+  for (const auto& e : kernels.extent)
+    max_extent = std::max({max_extent, e[0], e[1], e[2]});
+  // Kernels bucketed by centre into cells about one kernel radius wide, so a leaf visits only
+  // the cells whose kernels can reach it.
+  const int cell = std::clamp(static_cast<int>(std::lround(max_extent)), 2, kLeafDim);
+  const CellIndex sources(kernels.centre, static_cast<float>(cell));
+
+  const std::vector<std::array<int, 3>> targets = target_leaves(kernels, sources);
 
   using Leaf = openvdb::FloatTree::LeafNodeType;
   using VLeaf = openvdb::Vec3STree::LeafNodeType;

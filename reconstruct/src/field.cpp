@@ -110,10 +110,10 @@ bool splat(const KernelSet& kernels, std::uint32_t i, const std::array<int, 3>& 
 
 } // namespace
 
-CellIndex::CellIndex(const std::vector<Vec3f>& points, float cell) : cell_(cell) {
-  const std::size_t n = points.size();
+CellIndex::CellIndex(const Vec3f* points, std::size_t count, float cell) : cell_(cell) {
+  const std::size_t n = count;
   if (n == 0) return;
-  std::vector<std::array<int, 3>> cells(n);
+  Buffer<std::array<int, 3>> cells(n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
     for (std::size_t i = r.begin(); i != r.end(); ++i)
       cells[i] = cell_of(points[i]);
@@ -129,7 +129,7 @@ CellIndex::CellIndex(const std::vector<Vec3f>& points, float cell) : cell_(cell)
     if (static_cast<long long>(hi_[a]) - lo_[a] + 1 >= kMaxCellsPerAxis)
       throw InputError("particles span more than 2^21 cells along an axis; is the particle "
                        "spacing right?");
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> sorted(n);
+  Buffer<std::pair<std::uint64_t, std::uint32_t>> sorted(n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
     for (std::size_t i = r.begin(); i != r.end(); ++i)
       sorted[i] = {key(cells[i][0], cells[i][1], cells[i][2]), static_cast<std::uint32_t>(i)};

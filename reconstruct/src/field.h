@@ -5,6 +5,8 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
+#include <utility>
 #include <vector>
 
 #include <openvdb/openvdb.h>
@@ -13,13 +15,32 @@ namespace tait::reconstruct::detail {
 
 using Vec3f = std::array<float, 3>;
 
+/// An allocator whose resize() leaves trivially constructible elements uninitialised, so that a
+/// large array is first touched, and its pages faulted in, by the parallel loop that fills it
+/// rather than by a serial zero fill (page faults are the dearest part of filling a fresh array
+/// in this VM: 16% of a 1M-particle reconstruction's samples).
+template <typename T> struct UninitialisedAllocator : std::allocator<T> {
+  template <typename U> struct rebind { using other = UninitialisedAllocator<U>; };
+  UninitialisedAllocator() = default;
+  template <typename U> UninitialisedAllocator(const UninitialisedAllocator<U>&) noexcept {}
+  template <typename U> void construct(U* p) noexcept { ::new (static_cast<void*>(p)) U; }
+  template <typename U, typename... Args> void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+/// A per-particle array filled in parallel after resize() (see UninitialisedAllocator).
+template <typename T> using Buffer = std::vector<T, UninitialisedAllocator<T>>;
+
 /// Particles bucketed into cubic cells of edge `cell`, sorted by (cell key, particle index) so
 /// that every traversal has one fixed order whatever the thread count.
 class CellIndex {
 public:
   /// `points` in any unit; `cell` in the same unit. Throws InputError if the points span more
   /// than 2^21 cells along an axis.
-  CellIndex(const std::vector<Vec3f>& points, float cell);
+  CellIndex(const Vec3f* points, std::size_t count, float cell);
+  template <typename Allocator>
+  CellIndex(const std::vector<Vec3f, Allocator>& points, float cell)
+      : CellIndex(points.data(), points.size(), cell) {}
 
   /// Calls fn(j) for every point j whose cell may hold points within `radius` of p (rows of
   /// cells farther than radius are skipped; the caller tests the distance). Order is fixed.
@@ -104,11 +125,11 @@ private:
 /// kernel i at voxel x is amplitude[i] * P(q^2) with q^2 = (x - centre)^T M (x - centre),
 /// P(q^2) = (1 - q^2)^3 inside q^2 < 1 (poly6 shape, Mueller et al. 2003, eq. 20).
 struct KernelSet {
-  std::vector<Vec3f> centre;
-  std::vector<std::array<float, 6>> metric; ///< M = G^T G: xx, xy, xz, yy, yz, zz (1/voxel^2)
-  std::vector<float> amplitude;             ///< (m/rho) * sigma * det(G), dimensionless
-  std::vector<Vec3f> extent;                ///< half-extent of the ellipsoid's box, voxels
-  std::vector<Vec3f> velocity;              ///< m/s, empty when not interpolated
+  Buffer<Vec3f> centre;
+  Buffer<std::array<float, 6>> metric; ///< M = G^T G: xx, xy, xz, yy, yz, zz (1/voxel^2)
+  Buffer<float> amplitude;             ///< (m/rho) * sigma * det(G), dimensionless
+  Buffer<Vec3f> extent;                ///< half-extent of the ellipsoid's box, voxels
+  Buffer<Vec3f> velocity;              ///< m/s, empty when not interpolated
 };
 
 /// The rasterised field: c and (optionally) sum of kernel-weighted velocity, both in local

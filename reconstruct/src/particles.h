@@ -22,7 +22,7 @@ struct Prepared {
   double spacing = 0.0;            ///< m
   double voxel = 0.0;              ///< m
   long long anchor[3] = {0, 0, 0}; ///< voxel index of the local origin (multiple of 8)
-  std::vector<Vec3f> local;        ///< positions, voxels
+  Buffer<Vec3f> local;             ///< positions, voxels
 };
 
 /// Checks the positions and moves them into the local frame of `voxel_spacings` voxels. Throws

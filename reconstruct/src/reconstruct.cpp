@@ -32,20 +32,25 @@ detail::KernelSet make_kernels(const cache::ParticleFrame& frame, const Reconstr
   const std::vector<float> volume = detail::particle_volumes(frame, s, p, result.warnings);
   result.seconds.neighbours = seconds_since(phase);
   phase = Clock::now();
+  // Every array is filled below, each element written once (by set_isotropic or the
+  // anisotropy), in parallel.
   detail::KernelSet kernels;
-  kernels.centre = p.local;
+  kernels.centre.resize(n);
   kernels.metric.resize(n);
   kernels.amplitude.resize(n);
   kernels.extent.resize(n);
-  if (s.velocity && frame.velocity.size() == n) {
-    kernels.velocity.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      kernels.velocity[i] = frame.velocity[i];
-      for (float x : kernels.velocity[i])
-        if (!std::isfinite(x))
-          throw InputError("particle " + std::to_string(i) + " has a non-finite velocity");
+  const bool with_velocity = s.velocity && frame.velocity.size() == n;
+  if (with_velocity) kernels.velocity.resize(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      kernels.centre[i] = p.local[i];
+      if (with_velocity) kernels.velocity[i] = frame.velocity[i];
     }
-  }
+  });
+  for (std::size_t i = 0; with_velocity && i < n; ++i)
+    for (float x : kernels.velocity[i])
+      if (!std::isfinite(x))
+        throw InputError("particle " + std::to_string(i) + " has a non-finite velocity");
   if (s.kernel == Kernel::iso) {
     const double radius_vox = effective_support_radius(s) * p.spacing / p.voxel;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {

@@ -79,6 +79,10 @@ ThinFeatureReport measure_thin_features(const KernelSet& k, const AnisotropyResu
   ThinFeatureReport report;
   const std::size_t n = k.centre.size();
   if (n == 0 || s.thin_features == ThinFeatures::off) return report;
+  // No candidate (a thick body): nothing to measure, and no neighbour grid to build.
+  if (std::find(aniso.thin_candidate.begin(), aniso.thin_candidate.end(), 1) ==
+      aniso.thin_candidate.end())
+    return report;
   const double vs = p.voxel / p.spacing; // spacings per voxel
   float max_extent = 0.0f;
   for (const auto& e : k.extent)

@@ -552,43 +552,60 @@ ParticleFrame read_frame(const std::string& path) {
                     irho = descriptor.find("rho"), ip = descriptor.find("p"),
                     iid = descriptor.find("id");
 
-  // Read into leaf order, then permute into id order.
-  ParticleFrame raw;
-  raw.resize(n);
+  // Each leaf's ids first: when they fill a range exactly (a solver's cache without removals)
+  // every particle's place in id order is its id minus the smallest, and the attributes are
+  // read straight into place; otherwise into leaf order, then sorted by id.
+  std::vector<int32_t> ids(n);
+  tbb::parallel_for(std::size_t(0), leaves.size(), [&](std::size_t l) {
+    vp::AttributeHandle<int32_t> id(leaves[l]->constAttributeArray(iid));
+    std::size_t k = first[l];
+    for (auto voxel = leaves[l]->cbeginValueOn(); voxel; ++voxel)
+      for (auto index = leaves[l]->beginIndexVoxel(voxel.getCoord()); index; ++index, ++k)
+        ids[k] = id.get(*index);
+  });
+  const auto [lowest, highest] = std::minmax_element(ids.begin(), ids.end());
+  const int64_t lo = *lowest;
+  bool dense = int64_t(*highest) - lo + 1 == static_cast<int64_t>(n);
+  std::vector<std::size_t> place(n); // leaf-order slot -> id-order slot
+  if (dense) {
+    std::vector<std::uint8_t> taken(n, 0);
+    for (std::size_t k = 0; k < n && dense; ++k) {
+      const std::size_t at = static_cast<std::size_t>(ids[k] - lo);
+      dense = !taken[at]; // a repeated id: the sort below finds and names it
+      taken[at] = 1;
+      place[k] = at;
+    }
+  }
+  if (!dense) {
+    std::vector<std::size_t> order(n);
+    std::iota(order.begin(), order.end(), std::size_t(0));
+    tbb::parallel_sort(order.begin(), order.end(),
+                       [&](std::size_t a, std::size_t b) { return ids[a] < ids[b]; });
+    for (std::size_t k = 0; k < n; ++k)
+      place[order[k]] = k;
+  }
+
+  frame.resize(n);
   tbb::parallel_for(std::size_t(0), leaves.size(), [&](std::size_t l) {
     const auto& leaf = *leaves[l];
     vp::AttributeHandle<openvdb::Vec3f> P(leaf.constAttributeArray(iP));
     vp::AttributeHandle<openvdb::Vec3f> v(leaf.constAttributeArray(iv));
     vp::AttributeHandle<float> rho(leaf.constAttributeArray(irho));
     vp::AttributeHandle<float> p(leaf.constAttributeArray(ip));
-    vp::AttributeHandle<int32_t> id(leaf.constAttributeArray(iid));
     std::size_t k = first[l];
     for (auto voxel = leaf.cbeginValueOn(); voxel; ++voxel) {
       const openvdb::Vec3d centre = voxel.getCoord().asVec3d();
       for (auto index = leaf.beginIndexVoxel(voxel.getCoord()); index; ++index, ++k) {
+        const std::size_t at = place[k];
         const openvdb::Vec3d world = transform.indexToWorld(centre + P.get(*index));
-        raw.position[k] = {world.x(), world.y(), world.z()};
+        frame.position[at] = {world.x(), world.y(), world.z()};
         const openvdb::Vec3f velocity = v.get(*index);
-        raw.velocity[k] = {velocity.x(), velocity.y(), velocity.z()};
-        raw.density[k] = rho.get(*index);
-        raw.pressure[k] = p.get(*index);
-        raw.id[k] = id.get(*index);
+        frame.velocity[at] = {velocity.x(), velocity.y(), velocity.z()};
+        frame.density[at] = rho.get(*index);
+        frame.pressure[at] = p.get(*index);
+        frame.id[at] = ids[k];
       }
     }
-  });
-
-  std::vector<std::size_t> order(n);
-  std::iota(order.begin(), order.end(), std::size_t(0));
-  tbb::parallel_sort(order.begin(), order.end(),
-                     [&](std::size_t a, std::size_t b) { return raw.id[a] < raw.id[b]; });
-  frame.resize(n);
-  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {
-    const std::size_t j = order[k];
-    frame.position[k] = raw.position[j];
-    frame.velocity[k] = raw.velocity[j];
-    frame.density[k] = raw.density[j];
-    frame.pressure[k] = raw.pressure[j];
-    frame.id[k] = raw.id[j];
   });
   for (std::size_t k = 1; k < n; ++k)
     if (frame.id[k] == frame.id[k - 1])

@@ -1,6 +1,9 @@
 // Four float lanes, written once for SSE2 and for plain C++: the vector type of the anisotropy's
-// neighbour sums (neighbour_sums.h). Both implementations do the same operations in the same
-// order, so a build without SSE2 gives the same sums bit for bit. Not a public header.
+// neighbour sums (neighbour_sums.h) and the colour field's rows (field.cpp). Both do the same
+// operations in the same order and sum the lanes in one fixed order, so a result never depends
+// on the thread count; across builds (SSE2 or not, -march=native or not) the compiler may fuse a
+// multiply and an add differently, so bitwise equality is promised only within one binary.
+// Not a public header.
 #pragma once
 
 #include <algorithm>

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
 
 #include <nlohmann/json.hpp>
@@ -103,7 +104,7 @@ void validate_settings(const ReconstructionSettings& s) {
     fail("interior_support_radius must be >= 0");
   if (!finite_at_least(s.voxel_size, 0.0)) fail("voxel_size must be >= 0");
   if (effective_support_radius(s) / effective_voxel_size(s) > kMaxSupportVoxels)
-    fail("support_radius / voxel_size must be <= 64");
+    fail("voxel_size must be at least support_radius / 64 (the kernel spans at most 64 voxels)");
   if (!(s.thin_band_samples >= 1.0 && s.thin_band_samples <= 8.0))
     fail("thin_band_samples must be in [1, 8]");
   if (s.max_refinement < 1 || s.max_refinement > 8) fail("max_refinement must be in [1, 8]");
@@ -137,7 +138,10 @@ Setter number(double ReconstructionSettings::*field) {
 Setter integer(int ReconstructionSettings::*field) {
   return [field](const json& v, MeshingSettings& m) {
     if (!v.is_number_integer()) throw std::string("expected an integer");
-    m.surface.*field = v.get<int>();
+    const auto value = v.get<long long>();
+    if (value < std::numeric_limits<int>::min() || value > std::numeric_limits<int>::max())
+      throw std::string("out of range");
+    m.surface.*field = static_cast<int>(value);
   };
 }
 Setter boolean(bool ReconstructionSettings::*field) {

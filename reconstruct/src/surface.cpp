@@ -58,15 +58,20 @@ std::size_t remove_specks(TriangleMesh& mesh, double min_volume) {
                      a[2] * (b[0] * c[1] - b[1] * c[0])) /
                     6.0;
   }
+  // One rule for counting and removing: a component (a root with faces) enclosing less than
+  // min_volume, a flat or degenerate one included.
+  std::vector<std::uint8_t> has_faces(nv, 0);
+  for (const auto& t : mesh.triangles)
+    has_faces[find(t[0])] = 1;
+  auto speck = [&](std::uint32_t root) { return std::abs(volume[root]) < min_volume; };
   std::size_t removed = 0;
   for (std::size_t i = 0; i < nv; ++i)
-    removed += find(static_cast<std::uint32_t>(i)) == i && volume[i] != 0.0 &&
-               std::abs(volume[i]) < min_volume;
+    removed += has_faces[i] && speck(static_cast<std::uint32_t>(i));
   if (removed == 0) return 0;
   std::vector<std::array<std::uint32_t, 3>> kept;
   kept.reserve(mesh.triangles.size());
   for (const auto& t : mesh.triangles)
-    if (std::abs(volume[find(t[0])]) >= min_volume) kept.push_back(t);
+    if (!speck(find(t[0]))) kept.push_back(t);
   // Drop the vertices no kept face uses; the others keep their order.
   std::vector<std::uint8_t> used(nv, 0);
   for (const auto& t : kept)

@@ -27,6 +27,9 @@ constexpr float kIso = 0.5f;
 /// would ask for an unbounded refinement. Such a feature is still meshed, at the voxel the others
 /// chose.
 constexpr float kHeldPeak = 0.6f;
+/// Largest kernel support in voxels after refinement (validate_settings' bound on the coarse
+/// voxel, kept for the refined one).
+constexpr double kMaxSupportVoxels = 64.0;
 /// Step of the march along the axis, spacings; each crossing is then placed by linear
 /// interpolation between the two samples around it (error ~ step^2 / 8 of the curvature).
 constexpr double kBandStep = 0.1;
@@ -84,9 +87,15 @@ ThinFeatureReport measure_thin_features(const KernelSet& k, const AnisotropyResu
       aniso.thin_candidate.end())
     return report;
   const double vs = p.voxel / p.spacing; // spacings per voxel
+  // A kernel's reach: the half-diagonal of its box, which bounds the ellipsoid whatever its
+  // orientation (the largest per-axis extent does not: a diagonal filament reaches 1.7x it).
+  auto reach_of = [&](std::size_t j) {
+    const auto& e = k.extent[j];
+    return std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+  };
   float max_extent = 0.0f;
-  for (const auto& e : k.extent)
-    max_extent = std::max({max_extent, e[0], e[1], e[2]});
+  for (std::size_t j = 0; j < n; ++j)
+    max_extent = std::max(max_extent, reach_of(j));
   const float step = static_cast<float>(kBandStep / vs);
   // A band wider than thin_band_samples coarse voxels needs no refinement, so each edge is
   // looked for that far from the particle at most (a thick body's surface particle stops there,
@@ -106,7 +115,7 @@ ThinFeatureReport measure_thin_features(const KernelSet& k, const AnisotropyResu
       grid.for_each_candidate(x0, segment + max_extent, [&](std::uint32_t j) {
         const float d0 = k.centre[j][0] - x0[0], d1 = k.centre[j][1] - x0[1],
                     d2 = k.centre[j][2] - x0[2];
-        const float e = std::max({k.extent[j][0], k.extent[j][1], k.extent[j][2]}) + segment;
+        const float e = reach_of(j) + segment;
         if (d0 * d0 + d1 * d1 + d2 * d2 < e * e) list.push_back(j);
       });
       const float c0 = field_at(k, list, x0);
@@ -130,8 +139,13 @@ ThinFeatureReport measure_thin_features(const KernelSet& k, const AnisotropyResu
   report.thinnest_band = thinnest * vs;
   // The smallest m with (vs / m) * samples <= band, in spacings.
   const double needed = std::ceil(vs * s.thin_band_samples / report.thinnest_band - 1e-9);
-  report.refinement = static_cast<int>(std::clamp(needed, 1.0, double(s.max_refinement)));
-  report.limited = needed > s.max_refinement;
+  // At most max_refinement, and never so fine that the support spans more than kMaxSupport
+  // voxels (the bound validate_settings puts on the coarse voxel).
+  const double support_bound =
+      std::max(1.0, std::floor(kMaxSupportVoxels * vs / effective_support_radius(s)));
+  const double most = std::min(double(s.max_refinement), support_bound);
+  report.refinement = static_cast<int>(std::clamp(needed, 1.0, most));
+  report.limited = needed > most;
   return report;
 }
 

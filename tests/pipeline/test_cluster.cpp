@@ -25,11 +25,10 @@ namespace tait {
 namespace {
 
 namespace fs = std::filesystem;
+using test::files_in;
 using test::kTinyFrames;
 using test::kTinyScene;
-using test::files_in;
 using test::run_tait;
-
 
 class Cluster : public ::testing::Test {
 protected:

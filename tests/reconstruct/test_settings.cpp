@@ -102,6 +102,11 @@ TEST(Settings, BadBlocksNameTheKey) {
                "scene.json: reconstruction.format: \"fbx\" is not one of ply, obj, glb, stl (did "
                "you mean \"obj\"?)");
   expect_error(R"([1])", "scene.json: reconstruction: expected an object");
+  expect_error(R"({"max_refinement": 4294967298})",
+               "scene.json: reconstruction.max_refinement: out of range");
+  expect_error(R"({"voxel_size": 0.01})",
+               "scene.json: reconstruction.voxel_size: must be at least support_radius / 64 (the "
+               "kernel spans at most 64 voxels)");
 }
 
 TEST(Settings, ABlockStartsFromItsBase) {

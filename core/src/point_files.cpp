@@ -34,51 +34,42 @@ template <typename T> void append_raw(std::string& out, T value, bool little_end
   out.append(reinterpret_cast<const char*>(bytes), sizeof(T));
 }
 
-// Reads one binary value of the named scalar type as double; false at end of input.
-bool read_binary_scalar(std::istream& in, const std::string& type, bool little_endian,
-                        double& value) {
-  auto read = [&](auto tag) {
-    using T = decltype(tag);
-    unsigned char bytes[sizeof(T)];
-    if (!in.read(reinterpret_cast<char*>(bytes), sizeof(T))) return false;
-    if (little_endian != host_is_little_endian()) std::reverse(bytes, bytes + sizeof(T));
-    T v;
-    std::memcpy(&v, bytes, sizeof(T));
-    value = static_cast<double>(v);
-    return true;
-  };
-  if (type == "float" || type == "float32") return read(float{});
-  if (type == "double" || type == "float64") return read(double{});
-  if (type == "char" || type == "int8") return read(std::int8_t{});
-  if (type == "uchar" || type == "uint8" || type == "unsigned_char") return read(std::uint8_t{});
-  if (type == "short" || type == "int16") return read(std::int16_t{});
-  if (type == "ushort" || type == "uint16" || type == "unsigned_short")
-    return read(std::uint16_t{});
-  if (type == "int" || type == "int32") return read(std::int32_t{});
-  if (type == "uint" || type == "uint32" || type == "unsigned_int") return read(std::uint32_t{});
-  if (type == "long" || type == "vtktypeint64" || type == "vtkIdType" || type == "int64")
-    return read(std::int64_t{});
-  if (type == "unsigned_long" || type == "vtktypeuint64" || type == "uint64")
-    return read(std::uint64_t{});
-  return false;
+// The scalar types of PLY and legacy VTK headers: one table of names, and each type's size and
+// decoding from it.
+enum class Scalar { f32, f64, i8, u8, i16, u16, i32, u32, i64, u64, unknown };
+
+Scalar scalar_code(const std::string& type) {
+  static const std::pair<const char*, Scalar> names[] = {
+      {"float", Scalar::f32},         {"float32", Scalar::f32},
+      {"double", Scalar::f64},        {"float64", Scalar::f64},
+      {"char", Scalar::i8},           {"int8", Scalar::i8},
+      {"uchar", Scalar::u8},          {"uint8", Scalar::u8},
+      {"unsigned_char", Scalar::u8},  {"short", Scalar::i16},
+      {"int16", Scalar::i16},         {"ushort", Scalar::u16},
+      {"uint16", Scalar::u16},        {"unsigned_short", Scalar::u16},
+      {"int", Scalar::i32},           {"int32", Scalar::i32},
+      {"uint", Scalar::u32},          {"uint32", Scalar::u32},
+      {"unsigned_int", Scalar::u32},  {"long", Scalar::i64},
+      {"vtktypeint64", Scalar::i64},  {"vtkIdType", Scalar::i64},
+      {"int64", Scalar::i64},         {"unsigned_long", Scalar::u64},
+      {"vtktypeuint64", Scalar::u64}, {"uint64", Scalar::u64}};
+  for (const auto& [name, code] : names)
+    if (type == name) return code;
+  return Scalar::unknown;
 }
 
-// A binary scalar of the named type from memory, as double (the fast path of whole binary
-// records; read_binary_scalar's types and byte order). `type_code` is from scalar_code.
-int scalar_code(const std::string& type) {
-  if (type == "float" || type == "float32") return 0;
-  if (type == "double" || type == "float64") return 1;
-  if (type == "char" || type == "int8") return 2;
-  if (type == "uchar" || type == "uint8" || type == "unsigned_char") return 3;
-  if (type == "short" || type == "int16") return 4;
-  if (type == "ushort" || type == "uint16" || type == "unsigned_short") return 5;
-  if (type == "int" || type == "int32") return 6;
-  if (type == "uint" || type == "uint32" || type == "unsigned_int") return 7;
-  if (type == "long" || type == "vtktypeint64" || type == "vtkIdType" || type == "int64") return 8;
-  return 9; // uint64
+bool known_type(const std::string& type) {
+  return scalar_code(type) != Scalar::unknown;
 }
 
-double decode_scalar(const unsigned char* p, int type_code, bool little_endian) {
+// Bytes of a value of the named type (0 for an unknown type).
+std::size_t scalar_size(const std::string& type) {
+  static const std::size_t sizes[] = {4, 8, 1, 1, 2, 2, 4, 4, 8, 8, 0};
+  return sizes[static_cast<int>(scalar_code(type))];
+}
+
+// A binary scalar of type `code` from memory, in the given byte order, as double.
+double decode_scalar(const unsigned char* p, Scalar code, bool little_endian) {
   auto get = [&](auto tag) {
     using T = decltype(tag);
     unsigned char bytes[sizeof(T)];
@@ -88,53 +79,40 @@ double decode_scalar(const unsigned char* p, int type_code, bool little_endian) 
     std::memcpy(&v, bytes, sizeof(T));
     return static_cast<double>(v);
   };
-  switch (type_code) {
-  case 0:
+  switch (code) {
+  case Scalar::f32:
     return get(float{});
-  case 1:
+  case Scalar::f64:
     return get(double{});
-  case 2:
+  case Scalar::i8:
     return get(std::int8_t{});
-  case 3:
+  case Scalar::u8:
     return get(std::uint8_t{});
-  case 4:
+  case Scalar::i16:
     return get(std::int16_t{});
-  case 5:
+  case Scalar::u16:
     return get(std::uint16_t{});
-  case 6:
+  case Scalar::i32:
     return get(std::int32_t{});
-  case 7:
+  case Scalar::u32:
     return get(std::uint32_t{});
-  case 8:
+  case Scalar::i64:
     return get(std::int64_t{});
   default:
     return get(std::uint64_t{});
   }
 }
 
-bool known_type(const std::string& type) {
-  static const char* names[] = {"float",         "float32",        "double",       "float64",
-                                "char",          "int8",           "uchar",        "uint8",
-                                "short",         "int16",          "ushort",       "uint16",
-                                "int",           "int32",          "uint",         "uint32",
-                                "long",          "vtktypeint64",   "vtkIdType",    "int64",
-                                "unsigned_char", "unsigned_short", "unsigned_int", "unsigned_long",
-                                "vtktypeuint64", "uint64"};
-  return std::find(std::begin(names), std::end(names), type) != std::end(names);
-}
-
-// Size in bytes of a named scalar type (0 for an unknown name).
-std::size_t scalar_size(const std::string& type) {
-  if (type == "char" || type == "int8" || type == "uchar" || type == "uint8" ||
-      type == "unsigned_char")
-    return 1;
-  if (type == "short" || type == "int16" || type == "ushort" || type == "uint16" ||
-      type == "unsigned_short")
-    return 2;
-  if (type == "float" || type == "float32" || type == "int" || type == "int32" || type == "uint" ||
-      type == "uint32" || type == "unsigned_int")
-    return 4;
-  return known_type(type) ? 8 : 0;
+// Reads one binary value of the named scalar type as double; false at end of input or for an
+// unknown type.
+bool read_binary_scalar(std::istream& in, const std::string& type, bool little_endian,
+                        double& value) {
+  const Scalar code = scalar_code(type);
+  const std::size_t size = scalar_size(type);
+  unsigned char bytes[8];
+  if (code == Scalar::unknown || !in.read(reinterpret_cast<char*>(bytes), size)) return false;
+  value = decode_scalar(bytes, code, little_endian);
+  return true;
 }
 
 // Bytes from the read position to the end of the file (the position is restored).
@@ -408,7 +386,7 @@ ParticleFrame read_ply(const std::string& path) {
         throw InputError(path + ": element '" + element.name + "' ends after " +
                          std::to_string(static_cast<std::size_t>(in.gcount()) / record_bytes) +
                          " of " + std::to_string(element.count) + " entries (file truncated)");
-      std::vector<int> codes;
+      std::vector<Scalar> codes;
       std::vector<std::size_t> offsets;
       std::size_t offset = 0;
       for (const auto& property : element.properties) {

@@ -20,6 +20,7 @@
 #include <tbb/global_control.h>
 
 #include "tait/cache/frame.h"
+#include "tait/cache/lattice.h"
 #include "tait/reconstruct/export.h"
 #include "tait/reconstruct/frame_job.h"
 #include "tait/reconstruct/reconstruct.h"
@@ -31,13 +32,8 @@ using namespace tait;
 /// A dam-break-like frame: a column w x h x d spacings whose top slopes down towards +x (the
 /// collapsing front), particles jittered by 0.1 spacing, spacing 0.01 m.
 cache::ParticleFrame dam_break_frame(int w, int h, int d) {
-  const double dx = 0.01, rho0 = 1000.0;
-  cache::ParticleFrame f;
-  f.meta.particle_spacing = dx;
-  f.meta.rest_density = rho0;
-  f.meta.particle_mass = rho0 * dx * dx * dx;
-  f.meta.support_radius = 2 * dx;
-  f.meta.kernel = "cubic_spline";
+  const double dx = 0.01;
+  cache::ParticleFrame f = cache::lattice_frame(dx);
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> jitter(-0.1, 0.1);
   for (int i = 0; i < w; ++i) {
@@ -45,38 +41,12 @@ cache::ParticleFrame dam_break_frame(int w, int h, int d) {
     const int height = static_cast<int>(h * (t < 0.5 ? 1.0 : 1.0 - 1.4 * (t - 0.5)));
     for (int j = 0; j < height; ++j)
       for (int k = 0; k < d; ++k) {
-        f.position.push_back({(i + 0.5 + jitter(rng)) * dx, (j + 0.5 + jitter(rng)) * dx,
-                              (k + 0.5 + jitter(rng)) * dx});
-        f.velocity.push_back({static_cast<float>(t), -static_cast<float>(0.1 * j / h), 0.0f});
-        f.density.push_back(static_cast<float>(rho0));
-        f.pressure.push_back(0.0f);
-        f.id.push_back(static_cast<std::int32_t>(f.id.size()));
+        const double a = jitter(rng), b = jitter(rng), c = jitter(rng);
+        cache::add_lattice_particle(
+            f, {(i + 0.5 + a) * dx, (j + 0.5 + b) * dx, (k + 0.5 + c) * dx},
+            {static_cast<float>(t), -static_cast<float>(0.1 * j / h), 0.0f});
       }
   }
-  return f;
-}
-
-/// A dense cube of n^3 particles at 1 cm, each jittered uniformly by +-0.25 spacing per axis.
-cache::ParticleFrame jittered_cube(int n) {
-  const double dx = 0.01, rho0 = 1000.0;
-  cache::ParticleFrame f;
-  f.meta.particle_spacing = dx;
-  f.meta.rest_density = rho0;
-  f.meta.particle_mass = rho0 * dx * dx * dx;
-  f.meta.support_radius = 2 * dx;
-  f.meta.kernel = "cubic_spline";
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> jitter(-0.25, 0.25);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int k = 0; k < n; ++k) {
-        f.position.push_back({(i + 0.5 + jitter(rng)) * dx, (j + 0.5 + jitter(rng)) * dx,
-                              (k + 0.5 + jitter(rng)) * dx});
-        f.velocity.push_back({0.0f, 0.0f, 0.0f});
-        f.density.push_back(static_cast<float>(rho0));
-        f.pressure.push_back(0.0f);
-        f.id.push_back(static_cast<std::int32_t>(f.id.size()));
-      }
   return f;
 }
 
@@ -97,7 +67,7 @@ const std::string& frame_file(int size) {
   path = bench_dir() + names[size];
   const cache::ParticleFrame f = size == 0   ? dam_break_frame(64, 48, 52)
                                  : size == 1 ? dam_break_frame(128, 96, 100)
-                                             : jittered_cube(100);
+                                             : cache::jittered_box(0.01, {100, 100, 100}, 0.25, 7);
   cache::write_frame(path, f);
   return path;
 }

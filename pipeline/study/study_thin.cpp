@@ -13,7 +13,6 @@
 
 #include "study.h"
 #include "tait/cache/lattice.h"
-#include "tait/numbers.h"
 #include "tait/reconstruct/reconstruct.h"
 #include "tait/timing.h"
 
@@ -35,38 +34,12 @@ constexpr double kVoxelsQuick[] = {0.75, 0.5};
 /// Offsets of the sheet against the lattice, spacings (the aligned one first).
 constexpr double kOffsets[][3] = {
     {0.0, 0.0, 0.0}, {0.13, 0.37, 0.21}, {0.5, 0.5, 0.5}, {0.71, 0.29, 0.83}};
-/// Tilts about z, degrees; -1 is a generic orientation (71 degrees about (0.37, -0.62, 0.69)).
+/// Tilts about z, degrees; -1 is cache::tilt_rotation's generic orientation.
 constexpr double kTilts[] = {0.0, 10.0, 30.0, 45.0, -1.0};
 
-using Vec = std::array<double, 3>;
-
-/// The rotation of a tilt (Rodrigues' formula).
-std::array<Vec, 3> rotation(double degrees) {
-  Vec k{0.0, 0.0, 1.0};
-  double angle = degrees * kPi / 180.0;
-  if (degrees < 0.0) {
-    const double n = std::sqrt(0.37 * 0.37 + 0.62 * 0.62 + 0.69 * 0.69);
-    k = {0.37 / n, -0.62 / n, 0.69 / n};
-    angle = 71.0 * kPi / 180.0;
-  }
-  const double c = std::cos(angle), s = std::sin(angle), t = 1.0 - c;
-  return {Vec{t * k[0] * k[0] + c, t * k[0] * k[1] - s * k[2], t * k[0] * k[2] + s * k[1]},
-          Vec{t * k[0] * k[1] + s * k[2], t * k[1] * k[1] + c, t * k[1] * k[2] - s * k[0]},
-          Vec{t * k[0] * k[2] - s * k[1], t * k[1] * k[2] + s * k[0], t * k[2] * k[2] + c}};
-}
-
 cache::ParticleFrame sheet(double degrees, const double offset[3]) {
-  cache::ParticleFrame f = cache::lattice_frame(kDx, kRho0);
-  const auto r = rotation(degrees);
-  for (int i = 0; i < kSide; ++i)
-    for (int k = 0; k < kSide; ++k) {
-      const Vec p{i * kDx, 0.0, k * kDx};
-      Vec x;
-      for (int a = 0; a < 3; ++a)
-        x[a] = r[a][0] * p[0] + r[a][1] * p[1] + r[a][2] * p[2] + offset[a] * kDx;
-      cache::add_lattice_particle(f, x, {0.0f, 0.0f, 0.0f});
-    }
-  return f;
+  return cache::rotated_lattice(kDx, {kSide, 1, kSide}, degrees, {offset[0], offset[1], offset[2]},
+                                kRho0);
 }
 
 std::string tilt_name(double degrees) {

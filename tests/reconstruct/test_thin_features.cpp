@@ -26,49 +26,16 @@ constexpr int kLine = 40;    ///< particles in the line
 constexpr double kAreaTolerance = 0.10;
 
 using Vec = std::array<double, 3>;
-using Mat = std::array<Vec, 3>;
 
-/// Rotation by `degrees` about z, or (degrees < 0) a generic orientation: 71 degrees about the
-/// axis (0.37, -0.62, 0.69), aligned with no lattice direction (Rodrigues' formula).
-Mat orientation(double degrees) {
-  Vec k{0.0, 0.0, 1.0};
-  double angle = degrees * kPi / 180.0;
-  if (degrees < 0.0) {
-    const double n = std::sqrt(0.37 * 0.37 + 0.62 * 0.62 + 0.69 * 0.69);
-    k = {0.37 / n, -0.62 / n, 0.69 / n};
-    angle = 71.0 * kPi / 180.0;
-  }
-  const double c = std::cos(angle), s = std::sin(angle), t = 1.0 - c;
-  return Mat{Vec{t * k[0] * k[0] + c, t * k[0] * k[1] - s * k[2], t * k[0] * k[2] + s * k[1]},
-             Vec{t * k[0] * k[1] + s * k[2], t * k[1] * k[1] + c, t * k[1] * k[2] - s * k[0]},
-             Vec{t * k[0] * k[2] - s * k[1], t * k[1] * k[2] + s * k[0], t * k[2] * k[2] + c}};
-}
-
-/// r p + offset dx.
-Vec place(const Mat& r, const Vec& p, const Vec& offset) {
-  Vec x;
-  for (int a = 0; a < 3; ++a)
-    x[a] = r[a][0] * p[0] + r[a][1] * p[1] + r[a][2] * p[2] + offset[a] * kDx;
-  return x;
-}
-
-/// A kSide x kSide sheet one particle thick (x-z plane), rotated, shifted by `offset` spacings.
+/// A kSide x kSide sheet one particle thick (x-z plane), rotated (cache::tilt_rotation: about z,
+/// or a generic orientation for degrees < 0), shifted by `offset` spacings.
 cache::ParticleFrame sheet(double degrees, const Vec& offset) {
-  cache::ParticleFrame f = empty_frame(kDx);
-  const Mat r = orientation(degrees);
-  for (int i = 0; i < kSide; ++i)
-    for (int k = 0; k < kSide; ++k)
-      add(f, place(r, {i * kDx, 0.0, k * kDx}, offset));
-  return f;
+  return cache::rotated_lattice(kDx, {kSide, 1, kSide}, degrees, offset);
 }
 
-/// A line of kLine particles along x, rotated, shifted by `offset` spacings.
+/// A line of kLine particles along x, rotated and shifted as the sheet.
 cache::ParticleFrame line(double degrees, const Vec& offset) {
-  cache::ParticleFrame f = empty_frame(kDx);
-  const Mat r = orientation(degrees);
-  for (int i = 0; i < kLine; ++i)
-    add(f, place(r, {i * kDx, 0.0, 0.0}, offset));
-  return f;
+  return cache::rotated_lattice(kDx, {kLine, 1, 1}, degrees, offset);
 }
 
 /// Lattice offsets (spacings) against the world-fixed voxel lattice, the aligned one included.

@@ -27,4 +27,14 @@ ParticleFrame lattice_sphere(double spacing, double radius_in_spacings,
 ParticleFrame jittered_box(double spacing, const std::array<int, 3>& n, double jitter,
                            unsigned seed, double rest_density = 1000.0);
 
+/// The rotation of a tilt: `degrees` about z, or (degrees < 0) a generic orientation aligned
+/// with no lattice direction, 71 degrees about the axis (0.37, -0.62, 0.69) (Rodrigues' formula).
+std::array<std::array<double, 3>, 3> tilt_rotation(double degrees);
+
+/// n[0] x n[1] x n[2] lattice points (i, j, k) spacing, rotated by tilt_rotation(degrees) about
+/// the origin and shifted by `offset` spacings, at rest, i outermost: a one-particle sheet is
+/// {N, 1, N}, a line of particles {N, 1, 1} (the thin-feature tests and study).
+ParticleFrame rotated_lattice(double spacing, const std::array<int, 3>& n, double degrees,
+                              const std::array<double, 3>& offset, double rest_density = 1000.0);
+
 } // namespace tait::cache

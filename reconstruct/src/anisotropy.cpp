@@ -156,8 +156,9 @@ std::array<float, 6> covariance(float w_sum, const float m1[3], const float m2[6
 void covariance_pass(const Neighbourhoods& nb, bool interior, Moments& mo) {
   const double full_count = lattice_count(nb.r);
   const float r2 = nb.rf * nb.rf, inv_r = 1.0f / nb.rf;
-  const std::vector<std::uint8_t> skip = mo.deep;
-  nb.for_each_slot(skip, [&](std::size_t i, const RowTable& rows, std::vector<Run>& runs) {
+  // The cell test's deep particles are skipped; a slot's own flag is the only one its step
+  // reads or writes, so the pass can update the flags it iterates over.
+  nb.for_each_slot(mo.deep, [&](std::size_t i, const RowTable& rows, std::vector<Run>& runs) {
     runs.clear();
     rows.for_each_run(nb.x[i], nb.rf, [&](std::uint32_t b, std::uint32_t e) {
       runs.push_back({b, e});

@@ -2,10 +2,11 @@
 // the kernel defaults, validation, and the one reader that fills the settings from JSON.
 #include "tait/reconstruct/settings.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
-#include <map>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -93,33 +94,51 @@ double effective_voxel_size(const ReconstructionSettings& s) {
   return s.kernel == Kernel::aniso ? kAnisoVoxel : kIsoVoxel;
 }
 
-void validate_settings(const ReconstructionSettings& s) {
-  auto fail = [](const std::string& what) { throw InputError("reconstruction settings: " + what); };
+namespace {
+
+/// The first setting out of its range, by key, and what it must be; none when all are valid.
+struct Fault {
+  std::string key, what;
+};
+
+std::optional<Fault> first_fault(const ReconstructionSettings& s) {
   auto finite_at_least = [](double v, double lo) { return std::isfinite(v) && v >= lo; };
-  if (static_cast<std::size_t>(s.kernel) >= names(Kernel{}).size()) fail("unknown kernel");
-  if (static_cast<std::size_t>(s.volume) >= names(ParticleVolume{}).size()) fail("unknown volume");
-  if (!finite_at_least(s.particle_spacing, 0.0)) fail("particle_spacing must be >= 0");
-  if (!finite_at_least(s.support_radius, 0.0)) fail("support_radius must be >= 0");
+  if (static_cast<std::size_t>(s.kernel) >= names(Kernel{}).size())
+    return Fault{"kernel", "must be one of " + join(names(Kernel{}))};
+  if (static_cast<std::size_t>(s.volume) >= names(ParticleVolume{}).size())
+    return Fault{"volume", "must be one of " + join(names(ParticleVolume{}))};
+  if (!finite_at_least(s.particle_spacing, 0.0)) return Fault{"particle_spacing", "must be >= 0"};
+  if (!finite_at_least(s.support_radius, 0.0)) return Fault{"support_radius", "must be >= 0"};
   if (!finite_at_least(s.interior_support_radius, 0.0))
-    fail("interior_support_radius must be >= 0");
-  if (!finite_at_least(s.voxel_size, 0.0)) fail("voxel_size must be >= 0");
+    return Fault{"interior_support_radius", "must be >= 0"};
+  if (!finite_at_least(s.voxel_size, 0.0)) return Fault{"voxel_size", "must be >= 0"};
   if (effective_support_radius(s) / effective_voxel_size(s) > kMaxSupportVoxels)
-    fail("voxel_size must be at least support_radius / 64 (the kernel spans at most 64 voxels)");
+    return Fault{"voxel_size",
+                 "must be at least support_radius / 64 (the kernel spans at most 64 voxels)"};
   if (!(s.thin_band_samples >= 1.0 && s.thin_band_samples <= 8.0))
-    fail("thin_band_samples must be in [1, 8]");
-  if (s.max_refinement < 1 || s.max_refinement > 8) fail("max_refinement must be in [1, 8]");
+    return Fault{"thin_band_samples", "must be in [1, 8]"};
+  if (s.max_refinement < 1 || s.max_refinement > 8)
+    return Fault{"max_refinement", "must be in [1, 8]"};
   if (!(s.neighbourhood_radius > 0.0) || !std::isfinite(s.neighbourhood_radius))
-    fail("neighbourhood_radius must be > 0");
-  if (!finite_at_least(s.smoothing_radius, 0.0)) fail("smoothing_radius must be >= 0");
-  if (!(s.lambda >= 0.0 && s.lambda <= 1.0)) fail("lambda must be in [0, 1]");
-  if (!finite_at_least(s.k_r, 1.0)) fail("k_r must be >= 1");
-  if (!(s.k_s > 0.0) || !std::isfinite(s.k_s)) fail("k_s must be > 0");
-  if (!(s.k_n > 0.0) || !std::isfinite(s.k_n)) fail("k_n must be > 0");
-  if (s.n_eps < 0) fail("n_eps must be >= 0");
-  if (s.smoothing_iterations < 0) fail("smoothing_iterations must be >= 0");
-  if (!finite_at_least(s.decimation_error, 0.0)) fail("decimation_error must be >= 0");
+    return Fault{"neighbourhood_radius", "must be > 0"};
+  if (!finite_at_least(s.smoothing_radius, 0.0)) return Fault{"smoothing_radius", "must be >= 0"};
+  if (!(s.lambda >= 0.0 && s.lambda <= 1.0)) return Fault{"lambda", "must be in [0, 1]"};
+  if (!finite_at_least(s.k_r, 1.0)) return Fault{"k_r", "must be >= 1"};
+  if (!(s.k_s > 0.0) || !std::isfinite(s.k_s)) return Fault{"k_s", "must be > 0"};
+  if (!(s.k_n > 0.0) || !std::isfinite(s.k_n)) return Fault{"k_n", "must be > 0"};
+  if (s.n_eps < 0) return Fault{"n_eps", "must be >= 0"};
+  if (s.smoothing_iterations < 0) return Fault{"smoothing_iterations", "must be >= 0"};
+  if (!finite_at_least(s.decimation_error, 0.0)) return Fault{"decimation_error", "must be >= 0"};
   if (!(s.decimation_ratio > 0.0 && s.decimation_ratio <= 1.0))
-    fail("decimation_ratio must be in (0, 1]");
+    return Fault{"decimation_ratio", "must be in (0, 1]"};
+  return std::nullopt;
+}
+
+} // namespace
+
+void validate_settings(const ReconstructionSettings& s) {
+  if (const auto fault = first_fault(s))
+    throw InputError("reconstruction settings: " + fault->key + " " + fault->what);
 }
 
 namespace {
@@ -232,16 +251,8 @@ MeshingSettings parse_meshing_settings(const std::string& json_object, const std
       throw InputError(where + ": " + what);
     }
   }
-  // The ranges, named by the block's key: validate_settings' message starts with the field.
-  try {
-    validate_settings(m.surface);
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    const std::string prefix = "reconstruction settings: ";
-    const std::string rest = what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what;
-    const std::string key = rest.substr(0, rest.find(' '));
-    throw InputError(file + ": " + block + "." + key + ": " + rest.substr(rest.find(' ') + 1));
-  }
+  if (const auto fault = first_fault(m.surface))
+    throw InputError(file + ": " + block + "." + fault->key + ": " + fault->what);
   return m;
 }
 

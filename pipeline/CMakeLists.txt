@@ -14,6 +14,7 @@ add_library(tait_pipeline STATIC
   cmd_blender.cpp
   cmd_merge_reports.cpp
   cmd_submit.cpp
+  cmd_probes.cpp
   study/study_common.cpp
   study/study_sim.cpp
   study/study_pressure.cpp
@@ -36,3 +37,6 @@ target_link_libraries(tait PRIVATE tait_pipeline tait_options)
 # (BUILD/share/tait/), where the command looks first, so a build is usable on its own.
 configure_file(${PROJECT_SOURCE_DIR}/scripts/blender/tait_blender.py
   ${PROJECT_BINARY_DIR}/share/tait/tait_blender.py COPYONLY)
+# tait probes --plot runs scripts/probes/plot_probes.py, found the same way.
+configure_file(${PROJECT_SOURCE_DIR}/scripts/probes/plot_probes.py
+  ${PROJECT_BINARY_DIR}/share/tait/plot_probes.py COPYONLY)

@@ -104,5 +104,6 @@ Command add_compare_command(CLI::App& root);
 Command add_blender_command(CLI::App& root);
 Command add_merge_reports_command(CLI::App& root);
 Command add_submit_command(CLI::App& root);
+Command add_probes_command(CLI::App& root);
 
 } // namespace tait::cli

@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
       add_simulate_command(app), add_reconstruct_command(app), add_run_command(app),
       add_compare_command(app),  add_info_command(app),        add_export_particles_command(app),
       add_study_command(app),    add_blender_command(app),     add_merge_reports_command(app),
-      add_submit_command(app),
+      add_submit_command(app),   add_probes_command(app),
   };
 
   try {

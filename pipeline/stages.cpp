@@ -4,11 +4,14 @@
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
+#include "tait/atomic_file.h"
 #include "tait/cache/frame.h"
 #include "tait/errors.h"
+#include "tait/sim/probes.h"
 
 #include <unistd.h>
 
@@ -84,6 +87,19 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
     sim::write_checkpoint_file(checkpoint, record, state, partial.frames);
     if (++checkpoints_published == kill_after_checkpoints) ::kill(::getpid(), SIGKILL);
   };
+  // OUT/probes.csv (scene "probes"): rewritten whole and atomically with each frame's samples,
+  // before the frame's checkpoint, so after a kill it holds at least the checkpoint's rows; a
+  // resume keeps exactly those (FrameRecord::probe_samples) and the file ends as an
+  // uninterrupted run's, byte for byte.
+  const std::string probe_file = (fs::path(out) / "probes.csv").string();
+  const std::string probe_header = sim::probe_csv_header(scene);
+  std::string probe_csv = probe_header;
+  if (!scene.probes.empty())
+    settings.on_probe_samples = [&](const std::vector<sim::ProbeSample>& samples,
+                                    const sim::FrameRecord&) {
+      probe_csv += sim::probe_csv_rows(samples);
+      write_file_atomically(probe_file, probe_csv);
+    };
   int resumed_from = -1;
   if (resume && fs::exists(checkpoint)) {
     sim::ResumePoint point = sim::read_checkpoint_file(checkpoint);
@@ -96,6 +112,17 @@ sim::RunResult simulate_to_cache(const sim::Scene& scene, const std::string& out
     }
     partial.frames = point.records;
     resumed_from = point.frame;
+    if (!scene.probes.empty()) {
+      std::ifstream in(probe_file, std::ios::binary);
+      if (!in)
+        throw InputError(probe_file + ": missing, the checkpoint took " +
+                         std::to_string(point.records.back().probe_samples) +
+                         " probe samples; rerun without --resume");
+      std::ostringstream text;
+      text << in.rdbuf();
+      probe_csv = sim::keep_probe_rows(text.str(), probe_header,
+                                       std::size_t(point.records.back().probe_samples), probe_file);
+    }
     for (int f = 0; f <= std::min(point.frame, settings.max_frames - 1); ++f)
       progress.advance();
     settings.resume = std::move(point);

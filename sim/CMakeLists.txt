@@ -5,6 +5,8 @@ add_library(tait_sim
   src/scene_geometry.cpp
   src/scene_material.cpp
   src/scene_settings.cpp
+  src/scene_probes.cpp
+  src/probe_csv.cpp
   src/effects.cpp
   src/sampling.cpp
   src/surface_tension_sigma.cpp

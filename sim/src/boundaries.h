@@ -11,6 +11,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "collider_motion.h"
 #include "core.h"
 
 namespace tait::sim {
@@ -26,6 +27,11 @@ void setup_boundary(SolverCore<Real>& core, const std::vector<Vec3>& points) {
   b.y.allocate(b.n, 21);
   b.z.allocate(b.n, 22);
   b.psi.allocate(b.n, 23);
+  b.vx.allocate(b.n, 24);
+  b.vy.allocate(b.n, 25);
+  b.vz.allocate(b.n, 26);
+  for (std::size_t k = 0; k < b.n; ++k)
+    b.vx[k] = b.vy[k] = b.vz[k] = Real(0);
   b.grid = NeighbourGrid<Real>(core.grid_lower(), core.grid_upper(), Real(core.H),
                                std::max(kMinCells, kCellsPerParticle * b.n));
   std::vector<std::uint32_t> keys(b.n), order(b.n);
@@ -145,6 +151,35 @@ std::uint64_t clamp_to_container(SolverCore<Real>& core, std::size_t begin, std:
   return clamps;
 }
 
+/// A collider's guard at a world point: the signed distance, and inside (distance < 0) the outward
+/// normal (world; 0 beyond the band) and the solid's velocity there. A moving collider's field is
+/// of its pose at time 0: the point is looked up there.
+struct GuardSample {
+  double distance = 0;
+  std::array<double, 3> normal{};
+  Vec3 velocity{};
+};
+inline GuardSample sample_guard(const SolidGuard& g, const Vec3& world) {
+  GuardSample s;
+  if (!g.moving) {
+    s.distance = g.field->signed_distance(world);
+    if (s.distance < 0) s.normal = g.field->gradient(world);
+    return s;
+  }
+  const Vec3 r{world[0] - g.centre[0], world[1] - g.centre[1], world[2] - g.centre[2]};
+  const Vec3 rest_offset = rotate(g.to_rest, r);
+  const std::array<double, 3> rest{g.rest_centre[0] + rest_offset[0],
+                                   g.rest_centre[1] + rest_offset[1],
+                                   g.rest_centre[2] + rest_offset[2]};
+  s.distance = g.field->signed_distance(rest);
+  if (!(s.distance < 0)) return s;
+  const std::array<double, 3> n = g.field->gradient(rest);
+  s.normal = rotate(transpose(g.to_rest), {n[0], n[1], n[2]});
+  const Vec3 w = cross(g.angular_velocity, r);
+  s.velocity = {g.velocity[0] + w[0], g.velocity[1] + w[1], g.velocity[2] + w[2]};
+  return s;
+}
+
 // Last line of defence for mesh colliders, as clamp_axis is for the container: a particle the
 // collider's boundary particles did not stop (signed distance < 0) is put back kClampInset
 // spacings outside the surface along the field's normal, with its inward normal velocity
@@ -166,16 +201,19 @@ template <typename Real> std::uint64_t guard_solids(SolverCore<Real>& core) {
                 ly > g.upper[1] || lz > g.upper[2])
               continue;
             const std::array<double, 3> world{origin[0] + lx, origin[1] + ly, origin[2] + lz};
-            const double d = g.field->signed_distance(world);
+            const GuardSample sample = sample_guard(g, world);
+            const double d = sample.distance;
             if (!(d < 0)) continue;
-            const std::array<double, 3> n = g.field->gradient(world);
+            const std::array<double, 3>& n = sample.normal;
             if (n[0] == 0 && n[1] == 0 && n[2] == 0) continue; // beyond the band: no normal
             const double push = inset - d;
             f.x[i] = Real(lx + push * n[0]);
             f.y[i] = Real(ly + push * n[1]);
             f.z[i] = Real(lz + push * n[2]);
-            const double vn =
-                double(f.vx[i]) * n[0] + double(f.vy[i]) * n[1] + double(f.vz[i]) * n[2];
+            // The velocity into the solid, relative to the solid's own (0 when it is static).
+            const Vec3& vs = sample.velocity;
+            const double vn = (double(f.vx[i]) - vs[0]) * n[0] + (double(f.vy[i]) - vs[1]) * n[1] +
+                              (double(f.vz[i]) - vs[2]) * n[2];
             if (vn < 0) {
               f.vx[i] = Real(double(f.vx[i]) - vn * n[0]);
               f.vy[i] = Real(double(f.vy[i]) - vn * n[1]);

@@ -40,6 +40,8 @@ struct CheckpointImage {
   std::uint64_t steps = 0;
   WorkCounters counters;
   std::vector<NozzleState> nozzles;
+  std::uint64_t next_probe_sample = 0;
+  std::vector<ProbeState> probes;
 };
 
 /// Every field of a checkpoint image, in order: ar(name, value) for scalars and strings,
@@ -70,6 +72,11 @@ template <class Archive> void checkpoint_fields(Archive& ar, CheckpointImage& c)
   ar.sequence("nozzles", c.nozzles, [](Archive& a, NozzleState& s) {
     a("emitted", s.emitted);
     a("travelled", s.travelled);
+  });
+  ar("next_probe_sample", c.next_probe_sample);
+  ar.sequence("probes", c.probes, [](Archive& a, ProbeState& s) {
+    a("pressure_sum", s.pressure_sum);
+    a("weight", s.weight);
   });
 }
 
@@ -202,6 +209,8 @@ template <typename Real> std::vector<char> write_checkpoint(const SolverCore<Rea
   image.steps = core.steps;
   image.counters = core.counters;
   image.nozzles = core.nozzle_state;
+  image.next_probe_sample = core.next_probe_sample;
+  image.probes = core.probe_state;
   image.pressure_solver = core.pressure->name();
   image.solver_state_columns = f.solver_state_count;
   std::vector<char> out(kCheckpointMagic, kCheckpointMagic + sizeof kCheckpointMagic);
@@ -236,6 +245,7 @@ CheckpointImage read_checkpoint_image(const SolverCore<Real>& core, const std::v
                      " is not this build's " + checkpoint_format() + ": rerun without --resume");
   CheckpointImage image;
   image.nozzles.resize(core.nozzle_state.size());
+  image.probes.resize(core.probe_state.size());
   checkpoint_fields(reader, image);
   if (image.real_bytes != sizeof(Real))
     throw InputError("checkpoint: written in another precision than solver.precision");
@@ -289,6 +299,8 @@ void read_checkpoint(SolverCore<Real>& core, const std::vector<char>& bytes) {
   std::memcpy(f.id.data(), p, f.n * sizeof(std::int32_t));
   f.id_limit = static_cast<std::size_t>(image.id_limit);
   core.nozzle_state = image.nozzles;
+  core.next_probe_sample = image.next_probe_sample;
+  core.probe_state = image.probes;
   core.time = image.time, core.v2max = image.v2max, core.a2max = image.a2max;
   core.last_dt = image.last_dt;
   core.pressure_interval = image.pressure_interval;

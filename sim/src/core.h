@@ -39,11 +39,39 @@ inline constexpr std::size_t kMinCells = 1u << 16;
 // of the gap at which fluid rests.
 inline constexpr double kClampInset = 0.5;
 
-/// A mesh collider as the time step sees it: its signed distance field (world coordinates) and
-/// the box, in local coordinates, outside which no particle can be inside it.
+/// A mesh collider as the time step sees it: its signed distance field (world coordinates of its
+/// pose at time 0) and the box, in local coordinates, outside which no particle can be inside it.
+/// A moving collider's guard also holds its pose now (moving_colliders.h): a world point p is
+/// looked up at rest_centre + to_rest (p - centre), and the solid moves at velocity +
+/// angular_velocity x (p - centre).
 struct SolidGuard {
   std::shared_ptr<const colliders::SignedDistanceField> field;
-  Vec3 lower{}, upper{}; ///< local, m: the mesh's bounding box
+  Vec3 lower{}, upper{}; ///< local, m: the mesh's bounding box (now, for a moving one)
+  bool moving = false;
+  Vec3 rest_lower{}, rest_upper{}; ///< local, m: the box at time 0 (moving)
+  Vec3 rest_centre{}, centre{};    ///< world, m: the placed origin at time 0 and now (moving)
+  std::array<std::array<double, 3>, 3> to_rest{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+  Vec3 velocity{}, angular_velocity{}; ///< m/s, rad/s (moving)
+};
+
+/// A moving collider's boundary particles (scene colliders[i].motion): their offsets from the
+/// placed origin at time 0 and their own Akinci volumes (a rigid body's own samples: its volumes
+/// do not change as it moves past other walls).
+struct MovingBody {
+  std::vector<ColliderKey> motion;
+  Vec3 origin{}; ///< world, m: the collider's translation (pivot)
+  std::array<std::array<double, 3>, 3> rest_rotation{}; ///< R at time 0
+  Vec3 rest_centre{};                                   ///< world, m: the pivot at time 0
+  std::vector<Vec3> offsets; ///< world, m: sample - rest_centre at time 0
+  std::vector<double> psi;   ///< kg/m^3
+  std::size_t guard = 0;     ///< its SolidGuard
+};
+
+/// A moving collider as sampled (sampling.cpp): its boundary particles at time 0 (local).
+struct MovingSamples {
+  std::size_t collider = 0; ///< index into Scene::colliders
+  std::vector<Vec3> points;
+  std::size_t guard = 0; ///< index into InitialState::solids
 };
 
 /// Particles handed to the core: local coordinates (world - origin), in double.
@@ -52,6 +80,7 @@ struct InitialState {
   std::vector<Vec3> velocities;
   std::vector<Vec3> boundary;
   std::vector<SolidGuard> solids;    ///< one per mesh collider
+  std::vector<MovingSamples> moving; ///< moving colliders' samples (not in `boundary`)
   std::vector<std::string> warnings; ///< from loading the colliders (e.g. a mesh reoriented)
   /// Extent of the walled box (m, from the container's min corner): the container's, with the
   /// max faces snapped inward (by less than one spacing) onto the fluid lattice.
@@ -105,14 +134,21 @@ template <typename Real> struct FluidParticles {
   }
 };
 
-/// The boundary particles (walls and colliders, Akinci et al. 2012), sorted by cell once.
+/// The boundary particles (walls and colliders, Akinci et al. 2012), sorted by cell once; with
+/// moving colliders re-placed and re-sorted every step (moving_colliders.h).
 template <typename Real> struct BoundaryParticles {
-  Column<Real> x, y, z; ///< position, m (local coordinates)
-  Column<Real> psi;     ///< psi_b = rho0 V_b, kg/m^3 (Akinci et al. 2012 eq. 5)
+  Column<Real> x, y, z;    ///< position, m (local coordinates)
+  Column<Real> psi;        ///< psi_b = rho0 V_b, kg/m^3 (Akinci et al. 2012 eq. 5)
+  Column<Real> vx, vy, vz; ///< velocity, m/s (0 but on a moving collider)
   std::size_t n = 0;
   NeighbourGrid<Real> grid;
+  /// The static boundary (walls, static colliders) in its sorted order, kept to rebuild the
+  /// arrays when colliders move (empty otherwise).
+  std::vector<Vec3> fixed_points;
+  std::vector<Real> fixed_psi;
   std::size_t bytes() const {
-    return x.bytes() + y.bytes() + z.bytes() + psi.bytes() + grid.bytes();
+    return x.bytes() + y.bytes() + z.bytes() + psi.bytes() + vx.bytes() + vy.bytes() + vz.bytes() +
+           grid.bytes() + fixed_points.size() * sizeof(Vec3) + fixed_psi.size() * sizeof(Real);
   }
 };
 
@@ -128,6 +164,12 @@ struct Nozzle {
 struct NozzleState {
   std::uint64_t emitted = 0;
   double travelled = 0; ///< m since the last layer (starts at one spacing: a layer at start)
+};
+
+/// A pressure probe's running mean since its last sample (checkpointed): sum dt p and sum dt.
+struct ProbeState {
+  double pressure_sum = 0; ///< Pa s
+  double weight = 0;       ///< s
 };
 
 template <typename Real> class PressureSolver;
@@ -150,13 +192,17 @@ template <typename Real> struct SolverCore {
   FluidParticles<Real> fluid;
   BoundaryParticles<Real> boundary;
   std::vector<SolidGuard> solids; ///< mesh colliders' guards
+  std::vector<MovingBody> bodies; ///< moving colliders
+  double collider_speed = 0;      ///< fastest point of a moving collider over its motion, m/s
   std::vector<Nozzle> nozzles;    ///< emitters
   std::vector<NozzleState> nozzle_state;
-  double emitter_speed = 0;    ///< fastest nozzle, m/s
-  unsigned open_mask = 0;      ///< bit 2 axis + side per open face (container.open)
-  unsigned active = 0;         ///< effect bits composed now (relaxation uses fewer)
-  bool relaxing = false;       ///< in the start-up relaxation's pseudo-steps
-  Real gravity[3] = {0, 0, 0}; ///< m/s^2, in Real
+  std::vector<ProbeState> probe_state; ///< one per scene probe (checkpointed)
+  std::uint64_t next_probe_sample = 0; ///< index k of the next sample, at k / probe_rate
+  double emitter_speed = 0;            ///< fastest nozzle, m/s
+  unsigned open_mask = 0;              ///< bit 2 axis + side per open face (container.open)
+  unsigned active = 0;                 ///< effect bits composed now (relaxation uses fewer)
+  bool relaxing = false;               ///< in the start-up relaxation's pseudo-steps
+  Real gravity[3] = {0, 0, 0};         ///< m/s^2, in Real
   std::unique_ptr<PressureSolver<Real>> pressure; ///< the pressure solve stage (never null)
 
   double time = 0; ///< s
@@ -172,7 +218,8 @@ template <typename Real> struct SolverCore {
 
   explicit SolverCore(const Scene& s)
       : scene(s), origin(local_origin(s)), H(s.support_radius()), h(0.5 * H),
-        rho0(s.material.rest_density), cubic(Real(H)), muller(Real(H)) {}
+        rho0(s.material.rest_density), cubic(Real(H)), muller(Real(H)),
+        probe_state(s.probes.size()) {}
 
   bool has(Effect e) const { return (active & effect_bit(e)) != 0; }
   bool any_open() const { return open_mask != 0; }

@@ -118,6 +118,13 @@ public:
 
   double step_limit() const override { return step_limit_; }
 
+  // p_i = (kappa_i + kappa^v_i) rho_i, as frame_pressure's mean (DFSPH needs the
+  // density-weighted form, so pterm = p / rho^2).
+  double step_pressure(const SolverCore<Real>& core, std::size_t i) const override {
+    const FluidParticles<Real>& f = core.fluid;
+    return (double(f.solver_state[0][i]) + double(f.solver_state[1][i])) * double(f.rho[i]);
+  }
+
   void refresh(SolverCore<Real>& core) override {
     factors(core);
     frame_pressure(core, 0.0);

@@ -9,7 +9,8 @@
 //                       the cost is 4 bytes per listed pair, ~125 B per particle)
 //   factor_pass         alpha_i = rho_i / (|sum_j m grad W_ij + sum_b psi_b grad W_ib|^2
 //                                          + sum_j |m grad W_ij|^2)          (2017 eq. 11)
-//   density_rate_pass   S_i = m sum_j (v_i - v_j).grad W_ij + sum_b psi_b v_i.grad W_ib, the
+//   density_rate_pass   S_i = m sum_j (v_i - v_j).grad W_ij + sum_b psi_b (v_i - v_b).grad W_ib,
+//   the
 //                       density's rate of change (2017 eq. 9), handed to a per-particle rule
 //                       whose results are summed deterministically
 //   pressure_kick_pass  v_i -= dt (m sum_j (K_i + K_j) grad W_ij + K_i sum_b psi_b grad W_ib),
@@ -48,8 +49,10 @@ template <typename Real> struct DfsphView {
   BoundaryView<Real> walls; ///< the boundary particles, as the force pass sees them
   explicit DfsphView(const SolverCore<Real>& core)
       : x(core.fluid.x.data()), y(core.fluid.y.data()),
-        z(core.fluid.z.data()), walls{core.boundary.x.data(), core.boundary.y.data(),
-                                      core.boundary.z.data(), core.boundary.psi.data()} {}
+        z(core.fluid.z.data()), walls{core.boundary.x.data(),  core.boundary.y.data(),
+                                      core.boundary.z.data(),  core.boundary.psi.data(),
+                                      core.boundary.vx.data(), core.boundary.vy.data(),
+                                      core.boundary.vz.data()} {}
 
   /// fluid(l, lane) over particle i's listed fluid neighbours, then, with walls, wall(l, lane)
   /// over its boundary neighbours, in kListChains sums (neighbour_lists.h); with `gradients`, each
@@ -160,6 +163,7 @@ SolveError density_rate_pass(SolverCore<Real>& core, const NeighbourLists& lists
                              const PairGradients<Real>& gradients, Rule&& rule) {
   FluidParticles<Real>& f = core.fluid;
   const Real m = Real(core.mass);
+  const bool moving_walls = !core.bodies.empty();
   return tbb::parallel_deterministic_reduce(
       tbb::blocked_range<std::size_t>(0, f.n, kReduceGrain), SolveError{},
       [&](const tbb::blocked_range<std::size_t>& r, SolveError total) {
@@ -171,18 +175,25 @@ SolveError density_rate_pass(SolverCore<Real>& core, const NeighbourLists& lists
           const Real xi = d.x[i], yi = d.y[i], zi = d.z[i];
           const Real vxi = VX[i], vyi = VY[i], vzi = VZ[i];
           ChainSums<Real> rate, wall;
-          d.template lanes<kWalls>(
-              lists, &gradients, i, xi, yi, zi,
-              [&](int l, ListedLane<Real> p) {
-                const Real g = p.weight;
-                const Real dv =
-                    (vxi - VX[p.j]) * p.dx + (vyi - VY[p.j]) * p.dy + (vzi - VZ[p.j]) * p.dz;
-                rate.lane[l] += g * dv;
-              },
-              [&](int l, ListedLane<Real> p) {
-                const Real dv = vxi * p.dx + vyi * p.dy + vzi * p.dz;
-                wall.lane[l] += p.weight * dv;
-              });
+          const auto fluid_lane = [&](int l, ListedLane<Real> p) {
+            const Real g = p.weight;
+            const Real dv =
+                (vxi - VX[p.j]) * p.dx + (vyi - VY[p.j]) * p.dy + (vzi - VZ[p.j]) * p.dz;
+            rate.lane[l] += g * dv;
+          };
+          if (moving_walls) // (v_i - v_b): the walls' own velocity (moving colliders)
+            d.template lanes<kWalls>(
+                lists, &gradients, i, xi, yi, zi, fluid_lane, [&](int l, ListedLane<Real> p) {
+                  const Real dv = (vxi - d.walls.vx[p.j]) * p.dx + (vyi - d.walls.vy[p.j]) * p.dy +
+                                  (vzi - d.walls.vz[p.j]) * p.dz;
+                  wall.lane[l] += p.weight * dv;
+                });
+          else
+            d.template lanes<kWalls>(lists, &gradients, i, xi, yi, zi, fluid_lane,
+                                     [&](int l, ListedLane<Real> p) {
+                                       const Real dv = vxi * p.dx + vyi * p.dy + vzi * p.dz;
+                                       wall.lane[l] += p.weight * dv;
+                                     });
           const double S = double(m * rate.sum() + wall.sum());
           // The particle itself, its fluid and its boundary neighbours.
           const std::uint32_t walls = kWalls ? lists.walls.of(i).count : 0u;

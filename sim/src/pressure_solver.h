@@ -53,6 +53,10 @@ public:
   /// The start of an interval the frames' pressure covers (Solver::advance_to): DFSPH reports
   /// the mean pressure over the steps since, WCSPH the pressure of the state.
   virtual void begin_interval(SolverCore<Real>&) {}
+  /// The pressure of fluid particle i in the last step, Pa (what a pressure probe averages over
+  /// its sample's steps): WCSPH's from the Tait equation of its density, DFSPH's from both
+  /// solves' kappa of that step.
+  virtual double step_pressure(const SolverCore<Real>& core, std::size_t i) const = 0;
   /// One step of dt seconds (the caller advances the time and checks the result).
   virtual void advance(SolverCore<Real>& core, double dt) = 0;
   /// What the last step's solves did.

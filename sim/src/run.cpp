@@ -41,9 +41,12 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
     first = settings.resume.frame + 1;
   }
   cache::ParticleFrame frame;
+  std::uint64_t probe_samples = result.frames.empty() ? 0 : result.frames.back().probe_samples;
+  std::vector<ProbeSample> samples;
   for (int f = first; f < frames; ++f) {
     FrameRecord record;
     record.frame = f;
+    samples.clear();
     // Frame times are computed from the index, never accumulated, so they land exactly.
     const double target = f / scene.time.fps;
     if (f > 0) {
@@ -61,6 +64,7 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
       record.iteration_cap_hits = report.iteration_cap_hits;
       record.peak_speed = report.peak_speed;
       record.peak_density_error = report.peak_density_error;
+      samples = report.probe_samples;
       const auto most = std::max_element(report.limits.begin(), report.limits.end());
       record.dt_limit = step_limit_name(static_cast<StepLimit>(most - report.limits.begin()));
     }
@@ -69,12 +73,17 @@ RunResult run_simulation(const Scene& scene, const RunSettings& settings) {
     if (f == 0) {
       record.peak_speed = record.stats.max_speed;
       record.peak_density_error = record.stats.density_error_max;
+      samples = solver.start_probes();
     }
+    probe_samples += samples.size();
+    record.probe_samples = probe_samples;
     record.wall_clamps = solver.counters().wall_clamps;
     record.removed = solver.counters().removed;
     record.emitted = solver.counters().emitted;
     record.wall_seconds = seconds_since(frame_start);
     solver.fill_frame(frame, f);
+    if (settings.on_probe_samples && !scene.probes.empty())
+      settings.on_probe_samples(samples, record);
     if (settings.on_frame) settings.on_frame(frame, record);
     result.frames.push_back(record);
     if (settings.on_checkpoint) settings.on_checkpoint(record, solver.checkpoint(), result.frames);

@@ -38,6 +38,7 @@ template <class Record, class Visit> void frame_record_fields(Record& r, Visit&&
   visit("solver_density_error", r.solver_density_error);
   visit("iteration_cap_hits", r.iteration_cap_hits);
   visit("wall_seconds", r.wall_seconds);
+  visit("probe_samples", r.probe_samples);
 }
 
 } // namespace
@@ -95,6 +96,20 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
   doc["surface_tension_sigma"] = result.surface_tension_sigma;
   doc["surface_tension_coefficient"] = result.surface_tension_coefficient;
   doc["memory_bytes"] = result.memory_bytes;
+  // The probes (scene "probes"): what each column of OUT/probes.csv measures.
+  json probes = json::array();
+  for (const ProbeSpec& probe : scene.probes) {
+    json p{{"name", probe.name}, {"type", probe_type_name(probe.type)}};
+    if (probe.type == ProbeSpec::Type::front)
+      p["axis"] = std::string(1, char('x' + probe.axis));
+    else
+      p["at"] = probe.at;
+    p["unit"] = probe.type == ProbeSpec::Type::pressure ? "Pa" : "m";
+    probes.push_back(p);
+  }
+  doc["probes"] = probes;
+  doc["probe_rate"] = scene.probe_rate;
+  doc["probe_file"] = scene.probes.empty() ? json() : json("../probes.csv");
   json counters;
   counters["steps"] = result.counters.steps;
   counters["density_pairs"] = result.counters.density_pairs;

@@ -3,11 +3,14 @@
 // boundary particles, and the colliders' signed distance fields for the step's guard.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "tait/colliders/collider.h"
+
+#include "collider_motion.h"
 #include "tait/errors.h"
 
 #include "solver_impl.h"
@@ -29,6 +32,22 @@ struct LoadedCollider {
   std::unique_ptr<colliders::SolidTest> solid;
 };
 
+// Moves a placed mesh's vertices by a pose about the collider's placed origin.
+void pose_mesh(colliders::ColliderMesh& mesh, const RigidPose& pose, const ColliderSpec& spec) {
+  for (int a = 0; a < 3; ++a)
+    mesh.min[a] = std::numeric_limits<double>::infinity(),
+    mesh.max[a] = -std::numeric_limits<double>::infinity();
+  for (auto& v : mesh.vertices) {
+    const Vec3 r = rotate(pose.rotation, {v[0] - spec.translation[0], v[1] - spec.translation[1],
+                                          v[2] - spec.translation[2]});
+    for (int a = 0; a < 3; ++a) {
+      v[a] = pose.centre[a] + r[a];
+      mesh.min[a] = std::min(mesh.min[a], v[a]);
+      mesh.max[a] = std::max(mesh.max[a], v[a]);
+    }
+  }
+}
+
 std::vector<LoadedCollider> load_colliders(const Scene& scene) {
   std::vector<LoadedCollider> out;
   for (const ColliderSpec& spec : scene.colliders) {
@@ -38,6 +57,9 @@ std::vector<LoadedCollider> load_colliders(const Scene& scene) {
     placement.scale = spec.scale;
     LoadedCollider c;
     c.mesh = colliders::load_collider(spec.mesh, placement);
+    // A moving collider starts in its pose at time 0 (its first key's, when that is later): the
+    // mesh is moved there before the fluid is sampled around it and its field is built.
+    if (spec.moving()) pose_mesh(c.mesh, pose_at(spec.motion, spec.translation, 0.0), spec);
     // Fluid sampling and the guard need an inside: a mesh that is not closed or not manifold
     // is refused here, naming the file (SolidTest throws InputError).
     c.solid = std::make_unique<colliders::SolidTest>(c.mesh);
@@ -202,15 +224,23 @@ void sample_colliders(const Scene& scene, const std::vector<LoadedCollider>& sol
                       InitialState& state) {
   const double s = scene.particle_spacing, H = scene.support_radius();
   const Vec3 origin = local_origin(scene);
-  for (const LoadedCollider& c : solids) {
+  for (std::size_t index = 0; index < solids.size(); ++index) {
+    const LoadedCollider& c = solids[index];
     for (const std::string& w : c.mesh.warnings)
       state.warnings.push_back(w);
+    // A moving collider keeps all its samples (it may move into reach); a static one those
+    // within reach of the fluid.
+    const bool moving = scene.colliders[index].moving();
+    if (moving) state.moving.push_back({index, {}, state.solids.size()});
     for (const auto& p : colliders::sample_surface(c.mesh, s)) {
       const Vec3 local{p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]};
       bool reachable = true;
       for (int a = 0; a < 3; ++a)
         reachable = reachable && local[a] >= -H && local[a] <= state.extent[a] + H;
-      if (reachable) state.boundary.push_back(local);
+      if (moving)
+        state.moving.back().points.push_back(local);
+      else if (reachable)
+        state.boundary.push_back(local);
     }
     SolidGuard guard;
     guard.field = std::make_shared<colliders::SignedDistanceField>(c.mesh, kSolidFieldVoxel * s,
@@ -219,6 +249,8 @@ void sample_colliders(const Scene& scene, const std::vector<LoadedCollider>& sol
       guard.lower[a] = c.mesh.min[a] - origin[a];
       guard.upper[a] = c.mesh.max[a] - origin[a];
     }
+    guard.moving = moving;
+    guard.rest_lower = guard.lower, guard.rest_upper = guard.upper;
     state.solids.push_back(std::move(guard));
   }
 }

@@ -114,7 +114,7 @@ Scene parse_scene(const std::string& text, const std::string& file) {
   const ObjectReader top(root, "", file,
                          {"name", "description", "container", "particle_spacing", "fluid",
                           "colliders", "emitters", "material", "gravity", "effects", "time",
-                          "solver", "reconstruction"});
+                          "solver", "probes", "probe_rate", "reconstruction"});
   s.name = top.string("name", "", true);
   require(!s.name.empty(), file, "name", "must not be empty");
   s.description = top.string("description", "");
@@ -135,6 +135,7 @@ Scene parse_scene(const std::string& text, const std::string& file) {
   parse_solver(top, s, file);
   parse_material(top, s, file);
   parse_time(top, s, file);
+  parse_probes(top, s, file);
   // Memory, estimated before anything is allocated: fluid lattice points (volume / dx^3) and,
   // with walls, one layer of boundary particles on the container faces (area / dx^2).
   check_memory(s, fluid_volume, file);

@@ -91,6 +91,33 @@ double parse_fluid(const ObjectReader& top, Scene& s, const std::string& file) {
   return volume;
 }
 
+namespace {
+
+// A moving collider's keys: at least one, times >= 0 and strictly increasing.
+std::vector<ColliderKey> parse_motion(const json& motion, const std::string& path,
+                                      const std::string& file) {
+  require(motion.is_array() && !motion.empty(), file, path,
+          "expected a non-empty array of keys {\"time\", \"translation\", \"rotation\"}, got " +
+              type_name(motion));
+  std::vector<ColliderKey> keys;
+  for (std::size_t k = 0; k < motion.size(); ++k) {
+    const std::string key_path = path + "[" + std::to_string(k) + "]";
+    const ObjectReader r(motion[k], key_path, file, {"time", "translation", "rotation"});
+    ColliderKey key;
+    key.time = r.number("time", 0.0, true);
+    require(key.time >= 0, file, key_path + ".time", "must not be negative (s)");
+    require(keys.empty() || key.time > keys.back().time, file, key_path + ".time",
+            format_number(key.time) + " s does not come after the previous key's " +
+                (keys.empty() ? std::string() : format_number(keys.back().time)) + " s");
+    key.translation = r.vec3("translation", key.translation);
+    key.rotation = r.vec3("rotation", key.rotation);
+    keys.push_back(key);
+  }
+  return keys;
+}
+
+} // namespace
+
 void parse_colliders(const ObjectReader& top, Scene& s, const std::string& file) {
   if (!top.has("colliders")) return;
   const json& colliders = top.at("colliders");
@@ -103,7 +130,8 @@ void parse_colliders(const ObjectReader& top, Scene& s, const std::string& file)
   const fs::path folder = fs::path(file).parent_path();
   for (std::size_t i = 0; i < colliders.size(); ++i) {
     const std::string path = "colliders[" + std::to_string(i) + "]";
-    const ObjectReader c(colliders[i], path, file, {"mesh", "translation", "rotation", "scale"});
+    const ObjectReader c(colliders[i], path, file,
+                         {"mesh", "translation", "rotation", "scale", "motion"});
     ColliderSpec spec;
     const std::string mesh = c.string("mesh", "", true);
     require(!mesh.empty(), file, path + ".mesh", "must name a mesh file");
@@ -119,6 +147,7 @@ void parse_colliders(const ObjectReader& top, Scene& s, const std::string& file)
     spec.scale = c.number("scale", spec.scale);
     require(spec.scale > 0, file, path + ".scale",
             "must be positive (file units to m), got " + format_number(spec.scale));
+    if (c.has("motion")) spec.motion = parse_motion(c.at("motion"), path + ".motion", file);
     s.colliders.push_back(spec);
   }
 }

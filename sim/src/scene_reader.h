@@ -130,6 +130,8 @@ void parse_emitters(const ObjectReader& top, Scene& s, const std::string& file);
 void parse_solver(const ObjectReader& top, Scene& s, const std::string& file);
 void parse_material(const ObjectReader& top, Scene& s, const std::string& file);
 void parse_time(const ObjectReader& top, Scene& s, const std::string& file);
+/// probes and probe_rate (after the time: the rate is checked against the frame rate).
+void parse_probes(const ObjectReader& top, Scene& s, const std::string& file);
 /// Refuses a scene whose particles would not fit in memory or in int32 ids.
 void check_memory(const Scene& s, double fluid_volume, const std::string& file);
 void parse_reconstruction(const json& top, Scene& s, const std::string& file);

@@ -10,6 +10,7 @@
 #include "boundaries.h"
 #include "core.h"
 #include "effects/surface_tension.h"
+#include "moving_colliders.h"
 #include "neighbours.h"
 #include "pressure_solver.h"
 #include "pressure_solvers.h"
@@ -106,6 +107,7 @@ template <typename Real> void setup_core(SolverCore<Real>& core, InitialState st
   core.surface_tension = surface_tension_coefficient(scene, core.mass);
   if (scene.effects.has(Effect::walls)) setup_boundary(core, state.boundary);
   core.solids = std::move(state.solids);
+  setup_moving_colliders(core, state.moving);
   core.setup_warnings = std::move(state.warnings);
   if (const std::string w = surface_tension_calibration_warning(scene); !w.empty())
     core.setup_warnings.push_back(w);

@@ -75,6 +75,12 @@ void Solver::fill_frame(cache::ParticleFrame& frame, int index) const {
 std::vector<Vec3> Solver::positions() const {
   return impl_->positions();
 }
+std::vector<ProbeSample> Solver::start_probes() {
+  return impl_->start_probes();
+}
+std::vector<double> Solver::probe_values() const {
+  return impl_->probe_values();
+}
 const std::vector<std::string>& Solver::setup_warnings() const {
   return impl_->setup_warnings();
 }

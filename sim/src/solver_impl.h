@@ -54,6 +54,8 @@ public:
   virtual std::vector<Vec3> positions() const = 0;
   virtual std::vector<std::int32_t> ids() const = 0;
   virtual const std::vector<std::string>& setup_warnings() const = 0;
+  virtual std::vector<ProbeSample> start_probes() = 0;
+  virtual std::vector<double> probe_values() const = 0;
   virtual std::vector<Vec3> velocities() const = 0;
   virtual std::vector<Vec3> accelerations() const = 0;
   virtual std::vector<double> densities() const = 0;
@@ -117,6 +119,11 @@ public:
     return core_.fluid.bytes() + core_.boundary.bytes() + core_.pressure->bytes();
   }
   const std::vector<std::string>& setup_warnings() const override { return core_.setup_warnings; }
+  std::vector<ProbeSample> start_probes() override {
+    if (core_.scene.probes.empty() || core_.next_probe_sample > 0) return {};
+    return {take_probe_sample(core_)};
+  }
+  std::vector<double> probe_values() const override { return sim::probe_values(core_); }
   void set_warning_handler(std::function<void(const std::string&)> handler) override {
     core_.warning = std::move(handler);
   }
@@ -204,6 +211,8 @@ public:
   std::vector<char> checkpoint() const override { return write_checkpoint(core_); }
   void restore(const std::vector<char>& bytes) override {
     read_checkpoint(core_, bytes);
+    // Moving colliders: their pose is a function of the time alone.
+    if (!core_.bodies.empty()) move_colliders(core_, core_.time);
     refresh_densities();
   }
 

@@ -20,23 +20,26 @@
 #include "density.h"
 #include "forces.h"
 #include "integrate.h"
+#include "moving_colliders.h"
 #include "neighbours.h"
 #include "pressure_solver.h"
+#include "probe_sampling.h"
 #include "sources.h"
 #include "stats.h"
 #include "time_step.h"
 
 namespace tait::sim {
 
-/// The step the criteria allow now (time_step.h), and what limited it. Emitters count with their
-/// speed from the start: the particles a step emits are not in v2max yet when it is chosen.
+/// The step the criteria allow now (time_step.h), and what limited it. Emitters and moving
+/// colliders count with their speed from the start: the particles a step emits are not in v2max
+/// yet when it is chosen, nor is the fluid a solid is about to push.
 template <typename Real> double choose_dt(const SolverCore<Real>& core, StepLimit& limit) {
   StepInputs in{core.scene.time, core.scene};
   in.h = core.h;
   in.rho0 = core.rho0;
   in.signal_speed = core.signal_speed;
   in.viscosity_sound_speed = core.viscosity_sound_speed;
-  in.max_speed = std::max(std::sqrt(core.v2max), core.emitter_speed);
+  in.max_speed = std::max({std::sqrt(core.v2max), core.emitter_speed, core.collider_speed});
   in.sigma = core.sigma;
   in.solver_limit = core.pressure->step_limit();
   return choose_dt(in, std::sqrt(core.a2max), limit);
@@ -52,6 +55,7 @@ template <typename Real> void evaluate_forces(SolverCore<Real>& core) {
 /// The stages between the drift and the density pass: the colliders' guard, the emitters and the
 /// open faces, and the sort by cell.
 template <typename Real> void after_drift(SolverCore<Real>& core, double dt) {
+  if (!core.bodies.empty() && !core.relaxing) move_colliders(core, core.time + dt);
   if (!core.solids.empty()) core.counters.wall_clamps += guard_solids(core);
   if (!core.nozzles.empty() && !core.relaxing) emit(core, dt);
   if (core.any_open()) remove_departed(core);
@@ -123,12 +127,11 @@ template <typename Real> void warn_compression(SolverCore<Real>& core) {
   core.warning(msg.str());
 }
 
-/// Advances exactly to `target` (s): adaptive steps, the last one landing on it.
-template <typename Real> AdvanceReport advance_to(SolverCore<Real>& core, double target) {
-  AdvanceReport report;
-  report.dt_min = std::numeric_limits<double>::infinity();
-  bool warned = false;
-  core.pressure->begin_interval(core);
+/// Adaptive steps from the current time to `target` (s), the last one landing on it, added to
+/// `report`; the pressure probes accumulate after every step.
+template <typename Real>
+void step_until(SolverCore<Real>& core, double target, AdvanceReport& report, bool& warned) {
+  const bool probes = !core.scene.probes.empty();
   while (core.time < target) {
     const double remaining = target - core.time;
     StepLimit limit;
@@ -157,6 +160,7 @@ template <typename Real> AdvanceReport advance_to(SolverCore<Real>& core, double
     do_step(core, dt);
     core.time = land ? target : core.time + dt;
     warn_compression(core);
+    if (probes) accumulate_probes(core, dt);
     ++report.steps;
     count_solves(core, report);
     ++report.limits[static_cast<std::size_t>(limit)];
@@ -165,6 +169,29 @@ template <typename Real> AdvanceReport advance_to(SolverCore<Real>& core, double
     report.peak_speed = std::max(report.peak_speed, std::sqrt(core.v2max));
     report.peak_density_error = std::max(report.peak_density_error, core.rho_max / core.rho0 - 1);
   }
+}
+
+// A probe sample this close to the target (relative to the target, s) is taken at the target:
+// k / probe_rate and f / fps of the same instant can differ in their last bits.
+inline constexpr double kSampleTimeTolerance = 1e-12;
+
+/// Advances exactly to `target` (s): adaptive steps, the last one landing on it, and one landing
+/// on every probe sample time on the way (each sample into report.probe_samples).
+template <typename Real> AdvanceReport advance_to(SolverCore<Real>& core, double target) {
+  AdvanceReport report;
+  report.dt_min = std::numeric_limits<double>::infinity();
+  bool warned = false;
+  core.pressure->begin_interval(core);
+  if (!core.scene.probes.empty()) {
+    const double slack = kSampleTimeTolerance * std::max(1.0, std::abs(target));
+    for (;;) {
+      const double sample = double(core.next_probe_sample) / core.scene.probe_rate;
+      if (sample > target + slack) break;
+      step_until(core, std::min(sample, target), report, warned);
+      report.probe_samples.push_back(take_probe_sample(core));
+    }
+  }
+  step_until(core, target, report, warned);
   if (report.steps == 0) report.dt_min = 0;
   return report;
 }

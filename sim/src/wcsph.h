@@ -70,6 +70,9 @@ public:
   std::size_t state_columns() const override { return 0; }
   const SolveReport& last_solve() const override { return report_; }
   void refresh(SolverCore<Real>& core) override { solve(core); }
+  double step_pressure(const SolverCore<Real>& core, std::size_t i) const override {
+    return core.pressure_of(i);
+  }
   void density(SolverCore<Real>& core) override { density_stage(core); }
 
   /// v += a dt/2; x += v dt; sort; density, pressure and forces; v += a dt/2.

@@ -14,6 +14,10 @@ tait_add_test(test_crown_splash SOURCES test_crown_splash.cpp
 add_dependencies(test_crown_splash tait)
 add_dependencies(test_end_to_end tait)
 target_include_directories(test_end_to_end PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
+# Probes through the command line: probes.csv across kills and resumes, tait probes (~10 s).
+tait_add_test(test_probes_cli SOURCES test_probes_cli.cpp LIBS tait_core)
+add_dependencies(test_probes_cli tait)
+target_include_directories(test_probes_cli PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
 
 # The quick accuracy study (tait study --quick, about a minute on 2 cores): every CSV has its
 # rows and errors fall with resolution where theory says they must.

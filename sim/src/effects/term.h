@@ -74,6 +74,9 @@ template <typename Real> struct BoundaryView {
   const Real* __restrict y;
   const Real* __restrict z;
   const Real* __restrict psi;
+  const Real* __restrict vx; ///< velocity, m/s (0 but on a moving collider)
+  const Real* __restrict vy;
+  const Real* __restrict vz;
 };
 
 /// Defaults of the term interface (a term overrides what it has).

@@ -97,6 +97,23 @@ public:
       }
   }
 
+  /// Calls fn(begin, end) for the contiguous sorted-index ranges, one per row of cells along x,
+  /// that cover every cell meeting the box [lower, upper] (cells clamped as in the sort), in a
+  /// fixed order: every point inside the box is in one of them.
+  template <class Fn>
+  void for_each_range_in_box(const std::array<Real, 3>& lower, const std::array<Real, 3>& upper,
+                             Fn&& fn) const {
+    const int x0 = coordinate(lower[0], 0), x1 = coordinate(upper[0], 0);
+    const int y0 = coordinate(lower[1], 1), y1 = coordinate(upper[1], 1);
+    const int z0 = coordinate(lower[2], 2), z1 = coordinate(upper[2], 2);
+    for (int iz = z0; iz <= z1; ++iz)
+      for (int iy = y0; iy <= y1; ++iy) {
+        const std::uint32_t begin = cell_start_[key(x0, iy, iz)];
+        const std::uint32_t end = cell_start_[key(x1, iy, iz) + 1];
+        if (begin < end) fn(begin, end);
+      }
+  }
+
   /// Like for_each_candidate_range, but each row is clipped to the sphere of `radius` around
   /// (x, y, z): a row whose cells lie entirely beyond the radius in y and z is skipped, and of
   /// the others only the cells that the sphere's chord along x reaches are visited (Ihmsen et

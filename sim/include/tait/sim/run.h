@@ -41,6 +41,9 @@ struct FrameRecord {
   double solver_density_error = 0;
   std::uint64_t iteration_cap_hits = 0;
   double wall_seconds = 0; ///< s spent simulating this frame (not writing it)
+  /// Probe samples taken up to and including this frame (cumulative; the rows of probes.csv a
+  /// resume keeps), 0 without probes.
+  std::uint64_t probe_samples = 0;
 };
 
 struct RunResult;
@@ -59,6 +62,10 @@ struct RunSettings {
   int max_frames = 0;
   /// Called with each whole frame (ordered by id) and its record; write it from here.
   std::function<void(const cache::ParticleFrame& frame, const FrameRecord& record)> on_frame;
+  /// Called before on_frame with the probe samples taken since the previous frame (frame 0:
+  /// the sample at time 0); not called when the scene has no probes.
+  std::function<void(const std::vector<ProbeSample>& samples, const FrameRecord& record)>
+      on_probe_samples;
   /// Called with warnings (time step at its floor).
   std::function<void(const std::string& message)> on_warning;
   /// Called once the scene is sampled, before frame 0, with the run's fixed facts (particle

@@ -146,15 +146,28 @@ struct SolverSettings {
 /// The scene's name of a pressure solver ("wcsph", "dfsph").
 const char* pressure_solver_name(PressureSolverKind kind);
 
-/// A mesh collider (scene "colliders"): a static solid read from a mesh file (anything assimp
+/// A mesh collider (scene "colliders"): a solid read from a mesh file (anything assimp
 /// reads: OBJ, STL, PLY, glTF), placed as p = translation + R (scale p_file), R = Rz Ry Rx.
 /// Its surface becomes Akinci boundary particles (with the effect "walls"), fluid is not sampled
 /// inside it, and a particle that still gets in is put back out (counted as a wall clamp).
+/// A key of a moving collider's motion (colliders[i].motion): at `time` the solid is moved by
+/// `translation` and turned by `rotation` about its placed origin (the collider's translation),
+/// on top of its placement. Between keys both are linear in time (the rotation's three angles
+/// each), before the first key and after the last they stay at that key's.
+struct ColliderKey {
+  double time = 0;    ///< s
+  Vec3 translation{}; ///< m
+  Vec3 rotation{};    ///< degrees about the fixed x, then y, then z axis through the placed origin
+};
+
 struct ColliderSpec {
   std::string mesh;   ///< mesh file; a relative path is taken from the scene file's folder
   Vec3 translation{}; ///< m
   Vec3 rotation{};    ///< degrees about the fixed x, then y, then z axis
   double scale = 1.0; ///< uniform, file units -> m
+  /// Keys in increasing time; empty = a static solid.
+  std::vector<ColliderKey> motion;
+  bool moving() const { return !motion.empty(); }
 };
 
 /// An emitter (scene "emitters"): a nozzle that adds fluid particles at its opening, layer by
@@ -179,6 +192,35 @@ struct Emitter {
 /// particle per point.
 std::vector<std::array<double, 2>> nozzle_lattice(const Emitter& emitter, double spacing);
 
+/// A probe (scene "probes"): a named measurement sampled at the scene's probe_rate into
+/// OUT/probes.csv (docs/scene-format.md, "Probes").
+struct ProbeSpec {
+  enum class Type {
+    /// Pressure at a point (Pa): the Shepard-normalised kernel average of the fluid pressures
+    /// within a support radius, sum_j p_j V_j W(x - x_j) / sum_j V_j W(x - x_j) with the scene's
+    /// density kernel, averaged over the steps since the previous sample (dt-weighted); 0 when no
+    /// fluid particle is within a support radius.
+    pressure,
+    /// A vertical gauge at (x, z) of `at` (m above the container floor): the highest point of the
+    /// line where the fluid's colour field sum_j V_j W falls to 1/2; 0 when it never reaches it.
+    height,
+    /// The largest coordinate (m, world) along `axis` of the fluid body: the largest cluster of
+    /// particles linked at one support radius, so that spray is left out.
+    front,
+  };
+  std::string name; ///< unique; the column's name in probes.csv
+  Type type = Type::pressure;
+  Vec3 at{};    ///< m, world (pressure: the point; height: x and z of the gauge)
+  int axis = 0; ///< front: 0 x, 1 y, 2 z
+};
+
+/// The scene's name of a probe type ("pressure", "height", "front").
+const char* probe_type_name(ProbeSpec::Type type);
+
+/// Default probe_rate, Hz (or time.fps when that is higher): 1 kHz puts five samples on the
+/// ~5 ms rise of the impact pressure in SPHERIC Test 2 (Kleefsman et al. 2005, sensor P1).
+inline constexpr double kDefaultProbeRate = 1000.0;
+
 /// Number of container faces (container.open indexes them as 2 axis + side).
 inline constexpr int kFaceCount = 6;
 /// JSON name of container face 2 axis + side ("x_min", "x_max", "y_min", ...; side 0 = min).
@@ -197,7 +239,10 @@ struct Scene {
   std::vector<FluidBlock> fluid;
   std::vector<ColliderSpec> colliders; ///< mesh colliders (static solids), in scene order
   std::vector<Emitter> emitters;       ///< nozzles adding fluid during the run
-  double particle_spacing = 0.02;      ///< lattice spacing, m
+  std::vector<ProbeSpec> probes;       ///< measurements written to OUT/probes.csv
+  /// Samples per second of the probes, Hz (>= time.fps): sample k lands exactly at k / rate.
+  double probe_rate = kDefaultProbeRate;
+  double particle_spacing = 0.02; ///< lattice spacing, m
   Material material;
   Vec3 gravity{0.0, -9.81, 0.0}; ///< m/s^2
   EffectSet effects;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "tait/cache/frame.h"
+#include "tait/sim/probes.h"
 #include "tait/sim/scene.h"
 
 namespace tait::sim {
@@ -53,6 +54,8 @@ struct AdvanceReport {
   /// The largest speed (m/s) and max(rho/rho0 - 1) of any fluid particle after any of these
   /// steps: an impact's peaks fall between frames.
   double peak_speed = 0, peak_density_error = 0;
+  /// The probe samples taken on the way (scene "probes"; empty without probes), in time order.
+  std::vector<ProbeSample> probe_samples;
 };
 
 /// Diagnostics of the current state (all sums in double).
@@ -134,6 +137,13 @@ public:
   std::size_t memory_bytes() const;
   /// "cubic_spline" or "muller" (poly6/spiky/viscosity).
   std::string kernel_name() const;
+
+  /// The probes' first sample (time 0, the initial state) when none was taken yet; empty
+  /// otherwise, and without probes. advance_to takes the later ones.
+  std::vector<ProbeSample> start_probes();
+  /// The probes' values of the current state (scene order) without taking a sample: a pressure
+  /// probe's mean over the steps since its last sample.
+  std::vector<double> probe_values() const;
 
   /// Fills a cache frame (ordered by id, world positions) with metadata for frame `index`;
   /// particles removed at an open face are absent, so ids may have gaps.

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Plots a tait run's probes against time: OUT/probes.csv, one panel per kind of probe
-(pressure in Pa, heights and fronts in m), with an optional reference CSV drawn beside them.
+(pressure and wall pressure in Pa, heights and fronts in m), with an optional reference CSV drawn beside them.
 
 Run by `tait probes OUT --plot FILE.png [--reference REF.csv]` (docs/pipeline.md); usable on its
 own:  plot_probes.py PROBES.csv RUN.json|- OUT.png [REF.csv]
@@ -52,7 +52,9 @@ def main(argv):
     names = header[1:]
     groups = []
     for kind in ("pressure", "height", "front", None):
-        members = [n for n in names if kinds.get(n) == kind]
+        # A wall's pressure shares the pressure panel.
+        members = [n for n in names
+                   if (kinds.get(n) == "wall_pressure" and kind == "pressure") or kinds.get(n) == kind]
         if members:
             groups.append((kind, members))
     reference = None

@@ -104,7 +104,10 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
       p["axis"] = std::string(1, char('x' + probe.axis));
     else
       p["at"] = probe.at;
-    p["unit"] = probe.type == ProbeSpec::Type::pressure ? "Pa" : "m";
+    p["unit"] =
+        probe.type == ProbeSpec::Type::pressure || probe.type == ProbeSpec::Type::wall_pressure
+            ? "Pa"
+            : "m";
     probes.push_back(p);
   }
   doc["probes"] = probes;

@@ -15,6 +15,8 @@ const char* probe_type_name(ProbeSpec::Type type) {
     return "height";
   case ProbeSpec::Type::front:
     return "front";
+  case ProbeSpec::Type::wall_pressure:
+    return "wall_pressure";
   }
   return "?";
 }
@@ -26,13 +28,14 @@ namespace {
 constexpr double kMaxProbeSamples = 1e7;
 
 const std::vector<std::string>& probe_type_names() {
-  static const std::vector<std::string> names = {"pressure", "height", "front"};
+  static const std::vector<std::string> names = {"pressure", "height", "front", "wall_pressure"};
   return names;
 }
 
 ProbeSpec::Type probe_type(const std::string& name) {
   if (name == "height") return ProbeSpec::Type::height;
   if (name == "front") return ProbeSpec::Type::front;
+  if (name == "wall_pressure") return ProbeSpec::Type::wall_pressure;
   return ProbeSpec::Type::pressure;
 }
 

@@ -14,6 +14,7 @@
 #include "neighbours.h"
 #include "pressure_solver.h"
 #include "pressure_solvers.h"
+#include "probe_sampling.h"
 #include "relaxation.h"
 #include "sources.h"
 #include "stats.h"
@@ -108,6 +109,7 @@ template <typename Real> void setup_core(SolverCore<Real>& core, InitialState st
   if (scene.effects.has(Effect::walls)) setup_boundary(core, state.boundary);
   core.solids = std::move(state.solids);
   setup_moving_colliders(core, state.moving);
+  check_wall_probes(core);
   core.setup_warnings = std::move(state.warnings);
   if (const std::string w = surface_tension_calibration_warning(scene); !w.empty())
     core.setup_warnings.push_back(w);

@@ -28,7 +28,9 @@ std::string tank_probes(double rate) {
       {"name": "gauge_side", "type": "height", "at": [0.07, 0.3, 0.21]},
       {"name": "front_x", "type": "front", "axis": "x"},
       {"name": "front_y", "type": "front", "axis": "y"},
-      {"name": "dry", "type": "pressure", "at": [0.15, 0.35, 0.15]}])";
+      {"name": "dry", "type": "pressure", "at": [0.15, 0.35, 0.15]},
+      {"name": "floor_wall", "type": "wall_pressure", "at": [0.15, 0.0, 0.15]},
+      {"name": "side_wall", "type": "wall_pressure", "at": [0.0, 0.1, 0.15]}])";
 }
 
 Scene tank(double rate,
@@ -68,6 +70,45 @@ struct State {
       den += v;
     }
     return den > 0 ? num / den : 0.0;
+  }
+  // The fluid's normal force per area on the boundary particles within half a spacing of the
+  // wall plane through `at` (normal n into the fluid), weighted by the 2-D cubic spline.
+  double wall(const Vec3& at, const Vec3& n, const std::vector<Vec3>& boundary,
+              const std::vector<double>& volumes, double rho0) const {
+    const CubicSplineSet<double> kernel(H);
+    const double sigma = 40.0 / (7.0 * M_PI * H * H);
+    // The area per boundary volume: 2 pi int_0^H W(r) r dr (trapezoids, fine).
+    double plane_integral = 0;
+    const int n_r = 20000;
+    for (int k = 0; k < n_r; ++k) {
+      const double r = (k + 0.5) * H / n_r;
+      plane_integral += 2 * M_PI * kernel.density(r * r, r) * r * H / n_r;
+    }
+    double load = 0, area = 0;
+    for (std::size_t b = 0; b < boundary.size(); ++b) {
+      Vec3 d{};
+      double off = 0, d2 = 0;
+      for (int k = 0; k < 3; ++k)
+        d[k] = boundary[b][k] - at[k], off += d[k] * n[k], d2 += d[k] * d[k];
+      const double in_plane = std::sqrt(std::max(d2 - off * off, 0.0)), q = in_plane / H;
+      if (std::abs(off) > 0.5 * kSpacing || q >= 1) continue;
+      const double weight =
+          q <= 0.5 ? sigma * (6 * q * q * q - 6 * q * q + 1) : 2 * sigma * std::pow(1 - q, 3);
+      double force = 0;
+      for (std::size_t i = 0; i < x.size(); ++i) {
+        Vec3 r{};
+        double r2 = 0;
+        for (int k = 0; k < 3; ++k)
+          r[k] = x[i][k] - boundary[b][k], r2 += r[k] * r[k];
+        if (r2 >= H * H || r2 <= 0) continue;
+        const double g = kernel.gradient_factor(r2, std::sqrt(r2));
+        const double c = mass * rho0 * volumes[b] * p[i] / (rho[i] * rho[i]) * g;
+        force -= c * (r[0] * n[0] + r[1] * n[1] + r[2] * n[2]);
+      }
+      load += weight * force;
+      area += weight * plane_integral * volumes[b];
+    }
+    return area > 0 ? load / area : 0.0;
   }
   // Largest coordinate along `axis` of the largest cluster linked at H, all pairs.
   double front(int axis, double spacing) const {
@@ -130,6 +171,24 @@ TEST(Probes, MatchBruteForceOnTheSameState) {
         << name;
   }
   EXPECT_EQ(first[0].values[column(scene, "dry")], 0.0);
+  // The state at 0.05 s: the sample there was just taken, so probe_values holds the state's
+  // own pressures (no step since). The Shepard average, and the walls' pressure: the fluid's force
+  // on the floor's and the side wall's boundary particles.
+  for (const char* name : {"floor", "mid"}) {
+    const Vec3 at = scene.probes[column(scene, name)].at;
+    EXPECT_NEAR(values[column(scene, name)], st.shepard(at), 1e-5 * std::abs(st.shepard(at)))
+        << name;
+    EXPECT_GT(st.shepard(at), 100.0) << name;
+  }
+  const std::vector<Vec3> boundary = solver.boundary_positions();
+  const std::vector<double> volumes = solver.boundary_volumes();
+  for (const auto& [name, n] :
+       {std::pair{"floor_wall", Vec3{0, 1, 0}}, {"side_wall", Vec3{1, 0, 0}}}) {
+    const double expected =
+        st.wall(scene.probes[column(scene, name)].at, n, boundary, volumes, 1000.0);
+    EXPECT_NEAR(values[column(scene, name)], expected, 1e-5 * std::abs(expected)) << name;
+    EXPECT_GT(expected, 100.0) << name;
+  }
   // Gauges: the highest y where the colour field is 1/2, found by a fine brute-force scan.
   for (const char* name : {"gauge", "gauge_side"}) {
     const Vec3 at = scene.probes[column(scene, name)].at;
@@ -161,17 +220,20 @@ TEST(Probes, HydrostaticTankReadsRhoGDepth) {
   samples.insert(samples.end(), report.probe_samples.begin(), report.probe_samples.end());
   ASSERT_EQ(samples.size(), 46u); // 0, 1/30, ..., 1.5 s
   // Averaged over the last 0.6 s (the tank's slow sloshing mode, test_helpers.cpp).
-  double mid = 0, gauge = 0, side = 0;
+  double mid = 0, gauge = 0, side = 0, floor = 0, floor_wall = 0, side_wall = 0;
   int n = 0;
   for (const ProbeSample& s : samples)
     if (s.time > 0.9 + 1e-9) {
       mid += s.values[column(scene, "mid")];
+      floor += s.values[column(scene, "floor")];
+      floor_wall += s.values[column(scene, "floor_wall")];
+      side_wall += s.values[column(scene, "side_wall")];
       gauge += s.values[column(scene, "gauge")];
       side += s.values[column(scene, "gauge_side")];
       EXPECT_EQ(s.values[column(scene, "dry")], 0.0);
       ++n;
     }
-  mid /= n, gauge /= n, side /= n;
+  mid /= n, gauge /= n, side /= n, floor /= n, floor_wall /= n, side_wall /= n;
   const double g = 9.81, rho0 = 1000;
   // The surface: half a spacing above the centres of the top layer of particles (each stands
   // for a cube of one spacing; for a continuum half-space c = 1/2 lies exactly on its face).
@@ -187,6 +249,19 @@ TEST(Probes, HydrostaticTankReadsRhoGDepth) {
   EXPECT_NEAR(gauge, top + 0.5 * kSpacing, 0.25 * kSpacing) << top;
   EXPECT_NEAR(side, top + 0.5 * kSpacing, 0.25 * kSpacing) << top;
   EXPECT_NEAR(mid / (rho0 * g * (gauge - 0.1)), 1.0, 0.03) << mid;
+  // The floor carries the weight of the water above it: at rest (no wall friction, no viscous
+  // stress) its pressure at the centre is g times the mass per area of the central column
+  // (particles within 5 cm of the gauge's line in x and z), which the wall probe reads within 3%;
+  // the side wall at y = 0.1 m feels rho0 g (surface - 0.1) within 5% (the surface from the
+  // gauge). The fluid's own layer on the floor reads far more (the Shepard probe "floor": +40%).
+  double column_mass = 0;
+  for (const Vec3& x : solver.positions())
+    if (std::abs(x[0] - 0.15) < 0.05 && std::abs(x[2] - 0.15) < 0.05)
+      column_mass += solver.particle_mass();
+  const double weight_per_area = column_mass * g / (0.1 * 0.1);
+  EXPECT_NEAR(floor_wall / weight_per_area, 1.0, 0.03) << floor_wall << " " << weight_per_area;
+  EXPECT_NEAR(side_wall / (rho0 * g * (gauge - 0.1)), 1.0, 0.05) << side_wall;
+  EXPECT_GT(floor / weight_per_area, 1.2) << floor;
   for (std::size_t k = 0; k < samples.size(); ++k)
     EXPECT_EQ(samples[k].time, double(k) / 30.0); // each sample exactly at k / rate
 }
@@ -214,6 +289,24 @@ TEST(Probes, SamplesLandOnTheirTimesAndAtTheFrameRateCostNothing) {
   for (std::size_t k = 0; k < rc.probe_samples.size(); ++k)
     EXPECT_EQ(rc.probe_samples[k].time, double(k + 1) / 1000.0);
   EXPECT_GE(rc.steps, 33u);
+}
+
+// A wall_pressure probe must sit on a wall: the solver refuses one in the open, naming it.
+TEST(Probes, WallPressureOffAWallIsRefused) {
+  const Scene scene = make_scene(R"(["gravity", "pressure", "walls"])",
+                                 R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.2, 0.2]}}])",
+                                 R"({"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]})",
+                                 R"({"rest_density": 1000, "speed_of_sound": 20})",
+                                 R"(, "probes": [{"name": "W", "type": "wall_pressure",
+                                      "at": [0.2, 0.05, 0.2]}])");
+  try {
+    Solver solver(scene);
+    ADD_FAILURE() << "accepted a wall probe in the open";
+  } catch (const tait::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("probes[0].at: \"W\" is not within half a spacing"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Probes, SceneKeysAreChecked) {

@@ -207,6 +207,12 @@ struct ProbeSpec {
     /// The largest coordinate (m, world) along `axis` of the fluid body: the largest cluster of
     /// particles linked at one support radius, so that spray is left out.
     front,
+    /// The pressure the fluid exerts on a wall at a point on it (Pa): the normal force of the
+    /// fluid on the boundary particles of that wall around the point, per unit area (the
+    /// boundary pressure term's reaction, Akinci et al. 2012 eq. 10, weighted over the wall by a
+    /// 2-D cubic spline of one support radius), averaged over the steps like `pressure`. The
+    /// point must lie within half a spacing of a closed container face or a collider's surface.
+    wall_pressure,
   };
   std::string name; ///< unique; the column's name in probes.csv
   Type type = Type::pressure;

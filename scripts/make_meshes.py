@@ -90,6 +90,12 @@ def box():
     return verts, outward(verts, tris)
 
 
+def cuboid(sx, sy, sz):
+    """A box of sx x sy x sz (m) standing on y = 0, centred on x = z = 0."""
+    verts, tris = box()
+    return [((x) * sx, (y + 0.5) * sy, (z) * sz) for x, y, z in verts], tris
+
+
 def cup():
     """A closed solid of revolution about +y whose shape is a cup open at the top."""
     r, h, w, b = CUP_RADIUS, CUP_HEIGHT, CUP_WALL, CUP_BOTTOM
@@ -147,6 +153,15 @@ def main():
                                                        CUP_BOTTOM, CUP_HEIGHT), v, t)
     v, t = open_plane()
     write_obj("open_plane.obj", "open unit square sheet in the y = 0 plane (not closed)", v, t)
+    # SPHERIC Test 2 (Kleefsman et al. 2005): the obstacle, in metres, as PySPH 1.0's
+    # examples/_db_geometry.py has it (0.16 long, 0.161 high, 0.4 wide).
+    v, t = cuboid(0.16, 0.161, 0.4)
+    write_obj("spheric_obstacle.obj", "SPHERIC Test 2 obstacle: 0.16 x 0.161 x 0.4 m box standing "
+              "on y = 0, centred on x = z = 0 (scale 1)", v, t)
+    # The gate of the dam-break gate case: a plate 12 mm thick, 0.5 m tall, 0.1 m wide.
+    v, t = cuboid(0.012, 0.5, 0.1)
+    write_obj("gate_plate.obj", "gate plate: 0.012 x 0.5 x 0.1 m standing on y = 0, centred on "
+              "x = z = 0 (scale 1)", v, t)
 
 
 if __name__ == "__main__":

@@ -59,6 +59,12 @@ struct SolverPlan {
   std::string corner_scene;             ///< file in data/scenes of the corner dam break
   double corner_spacing_scale = 0;      ///< its particle_spacing times this
   double corner_window = 0;             ///< simulated time of each corner run, s
+  // spheric_test2 (study_validation.cpp): data/scenes/spheric_test2.json with WCSPH and DFSPH at
+  // each spacing, for the simulated time given.
+  std::vector<double> spheric_spacings; ///< particle spacings, m
+  double spheric_duration = 0;          ///< s
+  /// dam_break_gate: gate lifting speeds, m/s (0: no gate), on the column at sweep_spacing.
+  std::vector<double> gate_speeds;
 };
 /// The plan of the quick or the full study.
 SolverPlan solver_plan(bool quick);

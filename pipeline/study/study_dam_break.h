@@ -69,6 +69,9 @@ struct DamBreakCase {
   std::string kernel;            ///< "": the scene's
   std::string pressure_force;    ///< "": the scene's
   PressureSolverChoice pressure; ///< default: the scene's (WCSPH at its eta)
+  /// > 0: the column is held by a gate (data/meshes/gate_plate.obj) lifted at this speed, m/s,
+  /// from t = 0 (dam_break_gate); 0: no gate, the column stands free at t = 0.
+  double gate_speed = 0;
 };
 
 struct DamBreakGeometry {
@@ -169,5 +172,9 @@ void add_row(CsvTable& table, std::vector<std::string> case_cells, const DamBrea
 std::vector<std::string> pressure_solvers(const StudySettings& settings, const SolverPlan& plan,
                                           const DamBreakScenes& scenes,
                                           const std::vector<ReferencePoint>& reference);
+
+/// spheric_test2 (study_validation.cpp): the SPHERIC Test 2 scene with both pressure solvers at
+/// plan.spheric_spacings, its sensors P1 and P3 against Kleefsman et al. (2005).
+std::vector<std::string> spheric_test2(const StudySettings& settings, const SolverPlan& plan);
 
 } // namespace tait::study::internal

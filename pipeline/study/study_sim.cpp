@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tait/errors.h"
+#include "tait/sim/clusters.h"
 #include "tait/sim/scene.h"
 #include "tait/sim/solver.h"
 #include "tait/timing.h"
@@ -55,6 +56,13 @@ constexpr double kSprayLinkRadius = 1.0;
 // A front point counts only while the simulated front is more than this (in support radii) from
 // the far wall: closer, the wall's boundary particles push the front back.
 constexpr double kFarWallMargin = 1.0;
+// The gate of dam_break_gate (data/meshes/gate_plate.obj: 12 mm thick, 0.5 m tall): its face
+// this many spacings beyond the column's face, the wall gap of the cubic spline at H = 2
+// spacings (1.10): the sampling keeps that gap from a solid, so the column's lattice stays whole
+// (the same particles as without the gate); lifted this far (m), clear of the 0.23 m column.
+constexpr double kGateGap = 1.1;
+constexpr double kGateThickness = 0.012;
+constexpr double kGateLift = 0.3;
 
 // Stability criteria, judged at every sample (a violation of the density, escape or step-budget
 // test ends the run there; the energy test is applied to the whole run, which goes on, so an
@@ -113,6 +121,10 @@ SolverPlan make_plan(bool quick) {
     p.corner_scene = "corner_dam_break_preview.json";
     p.corner_spacing_scale = 1.25;
     p.corner_window = 0.1;
+    // SPHERIC Test 2 at 5 cm (5,000 particles) to just past the impact's peak.
+    p.spheric_spacings = {0.05};
+    p.spheric_duration = 0.6;
+    p.gate_speeds = {0.0, 2.0};
   } else {
     // Four spacings, halving twice by sqrt(2) steps down to below the shipped scene's 4 mm.
     p.dam_spacings = {0.008, 0.0057, 0.004, 0.0028};
@@ -127,6 +139,12 @@ SolverPlan make_plan(bool quick) {
     p.corner_scene = "corner_dam_break.json";
     p.corner_spacing_scale = std::cbrt(2.0);
     p.corner_window = 0.5;
+    // SPHERIC Test 2 over the impact and the plateau after it (T = t sqrt(g/H) up to 9.3), at the
+    // shipped 2 cm (84k particles) and two coarser spacings.
+    p.spheric_spacings = {0.04, 0.03, 0.02};
+    p.spheric_duration = 2.2;
+    // The gate from fast (the column's 0.23 m cleared in 29 ms) to slow (0.46 s), and none.
+    p.gate_speeds = {0.0, 8.0, 4.0, 2.0, 1.0, 0.5};
   }
   return p;
 }
@@ -186,21 +204,6 @@ std::vector<ReferencePoint> read_reference(const std::string& path) {
   return points;
 }
 
-// Union-find over particle indices.
-struct DisjointSets {
-  std::vector<std::uint32_t> parent;
-  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  std::uint32_t find(std::uint32_t i) {
-    while (parent[i] != i)
-      i = parent[i] = parent[parent[i]];
-    return i;
-  }
-  void unite(std::uint32_t a, std::uint32_t b) {
-    a = find(a), b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
-
 // Largest x of the largest cluster of particles linked at distance <= link (spray excluded),
 // found with a uniform cell grid of edge `link` (27 cells per particle, not all pairs).
 double bulk_front_x(const std::vector<Vec3>& x, double link) {
@@ -221,7 +224,7 @@ double bulk_front_x(const std::vector<Vec3>& x, double link) {
   cells.reserve(x.size());
   for (std::uint32_t i = 0; i < x.size(); ++i)
     cells[key(cell_of(x[i], 0), cell_of(x[i], 1), cell_of(x[i], 2))].push_back(i);
-  DisjointSets sets(x.size());
+  sim::ParticleClusters sets(x.size());
   const double link2 = link * link;
   for (std::uint32_t i = 0; i < x.size(); ++i) {
     const long long ci = cell_of(x[i], 0), cj = cell_of(x[i], 1), ck = cell_of(x[i], 2);
@@ -317,6 +320,19 @@ sim::Scene DamBreakScenes::make(const DamBreakCase& c, double duration) const {
   if (!std::isnan(c.cfl)) doc["time"]["cfl"] = c.cfl;
   if (!c.kernel.empty()) doc["solver"]["kernel"] = c.kernel;
   if (!c.pressure_force.empty()) doc["solver"]["pressure_force"] = c.pressure_force;
+  if (c.gate_speed > 0) {
+    // The gate: its face kGateGap spacings beyond the column's face, across the whole depth,
+    // lifted by kGateLift at gate_speed from t = 0 (two keys: at that speed from the start).
+    const double face = geometry_.x0 + geometry_.a + kGateGap * c.spacing;
+    const double depth =
+        doc["container"]["max"][2].get<double>() - doc["container"]["min"][2].get<double>();
+    doc["colliders"] = json::array(
+        {{{"mesh", "../meshes/gate_plate.obj"},
+          {"translation", {face + 0.5 * kGateThickness, 0.0, 0.5 * depth}},
+          {"motion",
+           {{{"time", 0.0}},
+            {{"time", kGateLift / c.gate_speed}, {"translation", {0.0, kGateLift, 0.0}}}}}}});
+  }
   return sim::parse_scene(doc.dump(), path_ + " (study variant)");
 }
 
@@ -578,6 +594,37 @@ std::vector<std::string> compressibility(const StudySettings& settings, const So
   return {path};
 }
 
+// The column released by a lifted gate at each of the plan's speeds (0: no gate, the column free
+// at t = 0, as dam_break_front), against Martin & Moyce with t = 0 when the gate starts to move.
+// None of the papers at hand (data/reference/README.md) states how fast the column was released,
+// so the sweep shows how the front depends on it instead of picking one.
+std::vector<std::string> dam_break_gate(const StudySettings& settings, const SolverPlan& plan,
+                                        const DamBreakScenes& scenes,
+                                        const std::vector<ReferencePoint>& reference) {
+  CsvTable table = outcome_table({"gate_speed", "spacing", "opening_time"}, {"default"});
+  CsvTable series{{"gate_speed", "t", "T", "Z"}, {}};
+  for (double speed : plan.gate_speeds) {
+    DamBreakCase c;
+    c.spacing = plan.sweep_spacing;
+    c.gate_speed = speed;
+    const DamBreakOutcome o = run_dam_break(scenes, c, reference);
+    // The time the gate takes to clear the column's height (0 without a gate).
+    const double height = scenes.geometry().a * 2.0; // the column is 2a high (n^2 = 2)
+    const double opening = speed > 0 ? height / speed : 0.0;
+    log_line(settings, "dam_break_gate: " + (speed > 0 ? cell(speed) + " m/s" : "no gate") + ": " +
+                           summary(o));
+    add_row(table, {cell(speed), cell(c.spacing), cell(opening)}, o, {yes_no(speed == 0)});
+    for (const FrontSample& s : o.samples)
+      series.rows.push_back(
+          {cell(speed), cell(s.t), cell(s.t * scenes.geometry().omega), cell(s.front)});
+  }
+  const std::string a = out_path(settings, "dam_break_gate.csv");
+  const std::string b = out_path(settings, "dam_break_gate_series.csv");
+  write_csv(a, table);
+  write_csv(b, series);
+  return {a, b};
+}
+
 std::vector<std::string> cfl_sweep(const StudySettings& settings, const SolverPlan& plan,
                                    const DamBreakScenes& scenes,
                                    const std::vector<ReferencePoint>& reference) {
@@ -741,8 +788,8 @@ namespace tait::study {
 
 const std::vector<std::string>& solver_sweep_names() {
   static const std::vector<std::string> names = {
-      "dam_break_front", "compressibility", "cfl",
-      "kernels_forms",   "hydrostatic",     "pressure_solvers"};
+      "dam_break_front", "compressibility",  "cfl",           "kernels_forms",
+      "hydrostatic",     "pressure_solvers", "spheric_test2", "dam_break_gate"};
   return names;
 }
 
@@ -764,7 +811,7 @@ std::vector<std::string> run_solver_sweeps(const StudySettings& settings) {
   // Every sweep but the hydrostatic one runs the dam-break column (pressure_solvers also the
   // corner dam break); the scene and the reference are read once for all of them.
   const bool dam_needed = std::any_of(names.begin(), names.end(), [&](const std::string& n) {
-    return n != "hydrostatic" && selected(settings, n);
+    return n != "hydrostatic" && n != "spheric_test2" && selected(settings, n);
   });
   std::optional<DamBreakScenes> scenes;
   std::vector<ReferencePoint> reference;
@@ -782,6 +829,9 @@ std::vector<std::string> run_solver_sweeps(const StudySettings& settings) {
   if (selected(settings, "hydrostatic")) append(hydrostatic(settings, plan));
   if (selected(settings, "pressure_solvers"))
     append(pressure_solvers(settings, plan, *scenes, reference));
+  if (selected(settings, "spheric_test2")) append(spheric_test2(settings, plan));
+  if (selected(settings, "dam_break_gate"))
+    append(dam_break_gate(settings, plan, *scenes, reference));
   return written;
 }
 

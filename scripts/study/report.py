@@ -6,7 +6,8 @@ study_reconstruct.cpp for the reconstruction sweeps) and DIR/study.json, draws o
 question into DIR (error against seconds on log axes, the Pareto front as a step line through
 the non-dominated points, the shipped default starred) and writes DIR/accuracy.md with the
 tables, the images and a short reading. Every number in the text is computed from the CSVs.
-The reconstruction section comes from reconstruct_report.py in this folder when it is present.
+The reconstruction section comes from reconstruct_report.py in this folder when it is present,
+the validation section (SPHERIC Test 2) from validation_report.py.
 
 Run with Debian's python3 (python3-matplotlib, python3-numpy); the Agg backend needs no display.
 """
@@ -840,6 +841,19 @@ def pressure_section(directory, study, md):
                        DENSITY_PLOTS)
 
 
+def validation_section(directory, md):
+    here = os.path.dirname(os.path.abspath(__file__))
+    path = os.path.join(here, "validation_report.py")
+    if not os.path.exists(path):
+        return
+    spec = importlib.util.spec_from_file_location("validation_report", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    text = module.section(directory)
+    if text:
+        md.append(text.rstrip() + "\n")
+
+
 def reconstruction_section(directory, md):
     here = os.path.dirname(os.path.abspath(__file__))
     path = os.path.join(here, "reconstruct_report.py")
@@ -903,6 +917,7 @@ def main(argv):
     kernels_section(directory, study, md)
     hydrostatic_section(directory, study, md)
     pressure_section(directory, study, md)
+    validation_section(directory, md)
     reconstruction_section(directory, md)
     path = os.path.join(directory, "accuracy.md")
     tmp = path + ".tmp"

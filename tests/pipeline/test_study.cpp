@@ -295,6 +295,49 @@ void check_pressure_solver_csvs(const fs::path& out) {
   }
 }
 
+// SPHERIC Test 2: one row per solver and spacing; the measured readings are the reference's (P1's
+// impact at T = 1.626 from the digitised curve) and the simulated impact comes within 15% of it
+// even at the quick study's 5 cm.
+void check_spheric_csv(const fs::path& out) {
+  const tait::study::SolverPlan plan = tait::study::solver_plan(true);
+  const Csv table = read_csv(out / "spheric_test2.csv");
+  ASSERT_EQ(table.rows.size(), 2 * plan.spheric_spacings.size());
+  for (const auto& row : table.rows) {
+    EXPECT_NEAR(number(row, "P1_impact_exp"), 1.626, 0.001);
+    EXPECT_NEAR(number(row, "P1_peak_exp"), 2.022, 1e-9);
+    EXPECT_NEAR(number(row, "P1_impact") / number(row, "P1_impact_exp"), 1.0, 0.15)
+        << row.at("solver");
+    EXPECT_GT(number(row, "P1_peak"), 0.0);
+  }
+  const Csv series = read_csv(out / "spheric_test2_series.csv");
+  // 1 kHz samples from t = 0 to the plan's duration, for every case.
+  EXPECT_EQ(series.rows.size(),
+            table.rows.size() *
+                static_cast<std::size_t>(std::lround(plan.spheric_duration * 1000) + 1));
+}
+
+// The gate sweep: one row per speed, the same particles with and without the gate (the gate's
+// face is a wall gap beyond the column's), and its no-gate row is dam_break_front's case at the
+// same spacing, to the bit.
+void check_gate_csv(const fs::path& out) {
+  const tait::study::SolverPlan plan = tait::study::solver_plan(true);
+  const Csv gate = read_csv(out / "dam_break_gate.csv");
+  ASSERT_EQ(gate.rows.size(), plan.gate_speeds.size());
+  const Csv front = read_csv(out / "dam_break_front.csv");
+  for (const auto& row : gate.rows) {
+    EXPECT_EQ(row.at("particles"), gate.rows.front().at("particles"));
+    EXPECT_EQ(row.at("points_used"), std::to_string(tait::study::kMartinMoycePoints));
+    if (number(row, "gate_speed") != 0) continue;
+    bool found = false;
+    for (const auto& f : front.rows)
+      if (number(f, "spacing") == number(row, "spacing")) {
+        EXPECT_EQ(f.at("rms_error"), row.at("rms_error"));
+        found = true;
+      }
+    EXPECT_TRUE(found) << "dam_break_front has no case at the gate sweep's spacing";
+  }
+}
+
 void check_reconstruction_rows(const fs::path& out) {
   // Voxel size x method on every shape: each (shape, kernel, smoothing) has the same voxel sizes
   // (the plan is study_reconstruct.cpp's; here only its completeness is checked).
@@ -412,6 +455,8 @@ TEST(Study, Quick) {
   {
     SCOPED_TRACE("rows of the pressure-solver CSVs");
     check_pressure_solver_csvs(out);
+    check_spheric_csv(out);
+    check_gate_csv(out);
   }
   {
     SCOPED_TRACE("rows of the reconstruction CSV");

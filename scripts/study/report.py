@@ -841,33 +841,31 @@ def pressure_section(directory, study, md):
                        DENSITY_PLOTS)
 
 
-def validation_section(directory, md):
-    here = os.path.dirname(os.path.abspath(__file__))
-    path = os.path.join(here, "validation_report.py")
+def sibling_module(name):
+    """The module scripts/study/NAME.py beside this one, or None when it is absent."""
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), name + ".py")
     if not os.path.exists(path):
-        return
-    spec = importlib.util.spec_from_file_location("validation_report", path)
+        return None
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    text = module.section(directory)
+    return module
+
+
+def validation_section(directory, md):
+    module = sibling_module("validation_report")
+    text = module.section(directory) if module else ""
     if text:
         md.append(text.rstrip() + "\n")
 
 
 def reconstruction_section(directory, md):
-    here = os.path.dirname(os.path.abspath(__file__))
-    path = os.path.join(here, "reconstruct_report.py")
-    if not os.path.exists(path):
+    module = sibling_module("reconstruct_report")
+    if module is None:
         return
-    spec = importlib.util.spec_from_file_location("reconstruct_report", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    text = module.section(directory)
-    if text:
-        md.append(text.rstrip() + "\n")
-    thin = module.thin_section(directory)
-    if thin:
-        md.append(thin.rstrip() + "\n")
+    for text in (module.section(directory), module.thin_section(directory)):
+        if text:
+            md.append(text.rstrip() + "\n")
 
 
 def header(directory, study, md):

@@ -18,6 +18,8 @@
 namespace tait::study::internal {
 
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// The last Martin & Moyce time (T = t sqrt(2 g / a)) of the early-front RMS (rms_early).
+inline constexpr double kEarlyFrontT = 3.0;
 
 // ---- Helpers ----------------------------------------------------------------------------------
 
@@ -126,6 +128,9 @@ struct DamBreakOutcome {
   std::string reason; ///< why unstable ("" when stable)
   // Front error over the reference points used.
   double rms = kNaN, bias = kNaN;
+  /// The RMS over the used points with T <= kEarlyFrontT (the comparison: the collapse's
+  /// first half, before the front's tongue thins out).
+  double rms_early = kNaN;
   int points_used = 0;
 };
 

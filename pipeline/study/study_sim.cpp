@@ -453,17 +453,21 @@ DamBreakOutcome run_dam_break(const DamBreakScenes& scenes, const DamBreakCase& 
   judge_energy(out);
 
   // Front error over the experimental points reached with the front clear of the far wall.
-  double sum2 = 0, sum = 0;
+  double sum2 = 0, sum = 0, early2 = 0;
+  int early = 0;
   for (const FrontSample& s : out.samples) {
     if (!s.used) continue;
-    const double e = s.front - reference[static_cast<std::size_t>(s.reference)].Z;
+    const ReferencePoint& point = reference[static_cast<std::size_t>(s.reference)];
+    const double e = s.front - point.Z;
     sum2 += e * e, sum += e;
     ++out.points_used;
+    if (point.T <= kEarlyFrontT) early2 += e * e, ++early;
   }
   if (out.points_used > 0) {
     out.rms = std::sqrt(sum2 / out.points_used);
     out.bias = sum / out.points_used;
   }
+  if (early > 0) out.rms_early = std::sqrt(early2 / early);
   return out;
 }
 
@@ -512,6 +516,7 @@ const OutcomeColumn kOutcomeColumns[] = {
     {"boundary_particles", false, [](O o) { return std::to_string(o.boundary); }},
     {"rms_error", true, [](O o) { return cell(o.rms); }},
     {"bias", true, [](O o) { return cell(o.bias); }},
+    {"rms_error_early", true, [](O o) { return cell(o.rms_early); }},
     {"points_used", true, [](O o) { return std::to_string(o.points_used); }},
     {"simulated", false, [](O o) { return cell(o.simulated); }},
     {"wall_seconds", false, [](O o) { return cell(o.wall_seconds); }},
@@ -553,15 +558,18 @@ std::vector<std::string> dam_break_front(const StudySettings& settings, const So
                                          const DamBreakScenes& scenes,
                                          const std::vector<ReferencePoint>& reference) {
   CsvTable table = outcome_table({"spacing"}, {"tank_length", "default"});
+  CsvTable solvers = outcome_table({"solver", "spacing"}, {"default"});
   CsvTable series{{"spacing", "t", "T", "Z_sim", "Z_exp", "used"}, {}};
   const DamBreakGeometry& g = scenes.geometry();
   for (double spacing : plan.dam_spacings) {
     DamBreakCase c;
     c.spacing = spacing;
     const DamBreakOutcome o = run_dam_break(scenes, c, reference);
-    log_line(settings, "dam_break_front: spacing " + cell(spacing) + " m: " + summary(o));
-    add_row(table, {cell(spacing)}, o,
-            {cell(kTankLengthInColumns), yes_no(same(spacing, scenes.shipped().particle_spacing))});
+    log_line(settings, "dam_break_front: spacing " + cell(spacing) + " m: " + summary(o) +
+                           ", RMS for T <= 3 " + fixed(o.rms_early, 3));
+    const std::string shipped = yes_no(same(spacing, scenes.shipped().particle_spacing));
+    add_row(table, {cell(spacing)}, o, {cell(kTankLengthInColumns), shipped});
+    add_row(solvers, {"wcsph", cell(spacing)}, o, {shipped});
     for (const FrontSample& s : o.samples) {
       const double z_exp =
           s.reference >= 0 ? reference[static_cast<std::size_t>(s.reference)].Z : kNaN;
@@ -569,11 +577,24 @@ std::vector<std::string> dam_break_front(const StudySettings& settings, const So
                              cell(z_exp), yes_no(s.used)});
     }
   }
+  // DFSPH at every spacing too (after WCSPH's rows, the cases above), for the early-front RMS
+  // the issue asks of both pressure solvers.
+  for (double spacing : plan.dam_spacings) {
+    DamBreakCase c;
+    c.spacing = spacing;
+    c.pressure.solver = "dfsph";
+    const DamBreakOutcome o = run_dam_break(scenes, c, reference);
+    log_line(settings, "dam_break_front: dfsph at " + cell(spacing) + " m: " + summary(o) +
+                           ", RMS for T <= 3 " + fixed(o.rms_early, 3));
+    add_row(solvers, {"dfsph", cell(spacing)}, o, {"no"});
+  }
   const std::string a = out_path(settings, "dam_break_front.csv");
   const std::string b = out_path(settings, "dam_break_front_series.csv");
+  const std::string d = out_path(settings, "dam_break_front_solvers.csv");
   write_csv(a, table);
   write_csv(b, series);
-  return {a, b};
+  write_csv(d, solvers);
+  return {a, b, d};
 }
 
 std::vector<std::string> compressibility(const StudySettings& settings, const SolverPlan& plan,

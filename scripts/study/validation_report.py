@@ -150,13 +150,33 @@ def section(directory):
             if series and sensor in series[0]:
                 name = _plot(directory, series, sensor, ref)
                 md.append(f"![{sensor} against the experiment]({name})\n")
-    gate = gate_section(directory)
-    if gate:
-        md.append(gate)
+    for extra in (front_solvers_section(directory), gate_section(directory)):
+        if extra:
+            md.append(extra)
     return "\n".join(md) + "\n" if md else ""
 
 
 MARTIN_MOYCE = os.path.join(REFERENCE, "martin_moyce_1952_n2.csv")
+
+
+def front_solvers_section(directory):
+    rows = _read(os.path.join(directory, "dam_break_front_solvers.csv"))
+    if not rows:
+        return ""
+    md = ["## The 2-D column against Martin & Moyce, both pressure solvers\n",
+          "The dam-break sweep's column at every spacing with WCSPH (its rows are the sweep's) and "
+          "DFSPH. *Early* is the RMS error of Z over the points with T ≤ 3 (the first four), the "
+          "comparison the target RMS ≤ 0.20 is set on; the last columns are over all nine.\n"]
+    header = ["solver", "spacing (mm)", "fluid particles", "RMS of Z, T ≤ 3", "RMS of Z, all",
+              "bias of Z", "wall time (s)", "stable"]
+    md.append("| " + " | ".join(header) + " |")
+    md.append("|" + "---|" * len(header))
+    for r in rows:
+        md.append("| " + " | ".join([
+            r["solver"], f"{1000 * _num(r['spacing']):.3g}", r["particles"],
+            _g(_num(r["rms_error_early"])), _g(_num(r["rms_error"])), _g(_num(r["bias"])),
+            _g(_num(r["wall_seconds"])), r["stable"]]) + " |")
+    return "\n".join(md) + "\n"
 
 
 def gate_section(directory):
@@ -171,15 +191,16 @@ def gate_section(directory):
           "the column free at t = 0). None of the papers at hand states how fast the column was "
           "released, so this shows the front's sensitivity to the gate's speed rather than a "
           "single case. *Opening* is the time the gate takes to clear the column's height.\n"]
-    header = ["gate speed (m/s)", "opening (s)", "spacing (mm)", "RMS error of Z", "bias of Z",
-              "points", "wall time (s)"]
+    header = ["gate speed (m/s)", "opening (s)", "spacing (mm)", "RMS of Z, T ≤ 3", "RMS of Z, all",
+              "bias of Z", "points", "wall time (s)"]
     md.append("| " + " | ".join(header) + " |")
     md.append("|" + "---|" * len(header))
     for r in rows:
         speed = _num(r["gate_speed"])
         md.append("| " + " | ".join([
             "no gate" if speed == 0 else _g(speed), _g(_num(r["opening_time"])),
-            f"{1000 * _num(r['spacing']):.3g}", _g(_num(r["rms_error"])), _g(_num(r["bias"])),
+            f"{1000 * _num(r['spacing']):.3g}", _g(_num(r["rms_error_early"])),
+            _g(_num(r["rms_error"])), _g(_num(r["bias"])),
             r["points_used"], _g(_num(r["wall_seconds"]))]) + " |")
     md.append("")
     fig, ax = plt.subplots(figsize=(9, 4.2), dpi=110)

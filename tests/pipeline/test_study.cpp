@@ -319,6 +319,25 @@ void check_spheric_csv(const fs::path& out) {
 // The gate sweep: one row per speed, the same particles with and without the gate (the gate's
 // face is a wall gap beyond the column's), and its no-gate row is dam_break_front's case at the
 // same spacing, to the bit.
+// Both pressure solvers at every dam-break spacing, each with its early-front RMS (T <= 3), and
+// WCSPH's rows are dam_break_front's.
+void check_front_solvers_csv(const fs::path& out) {
+  const tait::study::SolverPlan plan = tait::study::solver_plan(true);
+  const Csv solvers = read_csv(out / "dam_break_front_solvers.csv");
+  ASSERT_EQ(solvers.rows.size(), 2 * plan.dam_spacings.size());
+  const Csv front = read_csv(out / "dam_break_front.csv");
+  for (std::size_t k = 0; k < solvers.rows.size(); ++k) {
+    const auto& row = solvers.rows[k];
+    EXPECT_EQ(row.at("solver"), k < plan.dam_spacings.size() ? "wcsph" : "dfsph");
+    if (row.at("stable") != "yes") continue;
+    EXPECT_GT(number(row, "rms_error_early"), 0.0);
+    EXPECT_LE(number(row, "rms_error_early"), number(row, "rms_error") * 3) << k;
+    if (k < plan.dam_spacings.size()) {
+      EXPECT_EQ(row.at("rms_error"), front.rows[k].at("rms_error"));
+    }
+  }
+}
+
 void check_gate_csv(const fs::path& out) {
   const tait::study::SolverPlan plan = tait::study::solver_plan(true);
   const Csv gate = read_csv(out / "dam_break_gate.csv");
@@ -457,6 +476,7 @@ TEST(Study, Quick) {
     check_pressure_solver_csvs(out);
     check_spheric_csv(out);
     check_gate_csv(out);
+    check_front_solvers_csv(out);
   }
   {
     SCOPED_TRACE("rows of the reconstruction CSV");

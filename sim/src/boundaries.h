@@ -16,9 +16,38 @@
 
 namespace tait::sim {
 
-/// Sorts the boundary particles by cell, binds their grid and gives each its Akinci volume:
+/// Sorts `points` (local) by `grid`'s cells (its cell ranges are set); returns order, with
+/// order[sorted index] = index in `points`.
+template <typename Real>
+std::vector<std::uint32_t> cell_order(NeighbourGrid<Real>& grid, const std::vector<Vec3>& points) {
+  const std::size_t n = points.size();
+  std::vector<std::uint32_t> keys(n), order(n);
+  for (std::size_t k = 0; k < n; ++k)
+    keys[k] = grid.key_of(Real(points[k][0]), Real(points[k][1]), Real(points[k][2]));
+  grid.sort(keys.data(), n, order.data());
+  return order;
+}
+
+/// Akinci volumes of the n sorted points `grid` is attached to, among themselves:
 /// V_b = 1 / sum_k W_bk over boundary neighbours, psi_b = rho0 V_b (Akinci et al. 2012, eqs. 4
-/// and 5; the boundary particle's contribution to a fluid density).
+/// and 5; the boundary particle's contribution to a fluid density); out(k, psi_k) for each.
+template <typename Real, class Out>
+void akinci_volumes(const SolverCore<Real>& core, const NeighbourGrid<Real>& grid, std::size_t n,
+                    Out&& out) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t k = r.begin(); k != r.end(); ++k) {
+                        double sum = 0;
+                        grid.for_each_neighbour(k, [&](std::size_t, Real r2) {
+                          sum += density_kernel_value(core, double(r2));
+                        });
+                        out(k, core.rho0 / sum);
+                      }
+                    });
+}
+
+/// Sorts the boundary particles by cell, binds their grid and gives each its Akinci volume
+/// (akinci_volumes).
 template <typename Real>
 void setup_boundary(SolverCore<Real>& core, const std::vector<Vec3>& points) {
   BoundaryParticles<Real>& b = core.boundary;
@@ -34,26 +63,14 @@ void setup_boundary(SolverCore<Real>& core, const std::vector<Vec3>& points) {
     b.vx[k] = b.vy[k] = b.vz[k] = Real(0);
   b.grid = NeighbourGrid<Real>(core.grid_lower(), core.grid_upper(), Real(core.H),
                                std::max(kMinCells, kCellsPerParticle * b.n));
-  std::vector<std::uint32_t> keys(b.n), order(b.n);
-  for (std::size_t k = 0; k < b.n; ++k)
-    keys[k] = b.grid.key_of(Real(points[k][0]), Real(points[k][1]), Real(points[k][2]));
-  b.grid.sort(keys.data(), b.n, order.data());
+  const std::vector<std::uint32_t> order = cell_order(b.grid, points);
   for (std::size_t k = 0; k < b.n; ++k) {
     b.x[k] = Real(points[order[k]][0]);
     b.y[k] = Real(points[order[k]][1]);
     b.z[k] = Real(points[order[k]][2]);
   }
   b.grid.attach(b.x.data(), b.y.data(), b.z.data(), Real(core.H));
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, b.n, kGrain),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t k = r.begin(); k != r.end(); ++k) {
-                        double sum = 0;
-                        b.grid.for_each_neighbour(k, [&](std::size_t, Real r2) {
-                          sum += density_kernel_value(core, double(r2));
-                        });
-                        b.psi[k] = Real(core.rho0 / sum);
-                      }
-                    });
+  akinci_volumes(core, b.grid, b.n, [&](std::size_t k, double psi) { b.psi[k] = Real(psi); });
 }
 
 // Last line of defence for "no particle passes a wall": a particle the boundary forces did
@@ -151,32 +168,39 @@ std::uint64_t clamp_to_container(SolverCore<Real>& core, std::size_t begin, std:
   return clamps;
 }
 
+/// Where a world point is in a collider's field, which is of the solid's pose at time 0: the
+/// point itself for a static collider, rest_centre + to_rest (p - centre) for a moving one.
+inline std::array<double, 3> field_point(const SolidGuard& g, const std::array<double, 3>& world) {
+  if (!g.moving) return world;
+  const Vec3 rest =
+      rotate(g.to_rest, {world[0] - g.centre[0], world[1] - g.centre[1], world[2] - g.centre[2]});
+  return {g.rest_centre[0] + rest[0], g.rest_centre[1] + rest[1], g.rest_centre[2] + rest[2]};
+}
+
+/// A direction of a collider's field (a normal) as it points in the world now.
+inline std::array<double, 3> world_direction(const SolidGuard& g, const std::array<double, 3>& n) {
+  if (!g.moving) return n;
+  return rotate(transpose(g.to_rest), {n[0], n[1], n[2]});
+}
+
 /// A collider's guard at a world point: the signed distance, and inside (distance < 0) the outward
-/// normal (world; 0 beyond the band) and the solid's velocity there. A moving collider's field is
-/// of its pose at time 0: the point is looked up there.
+/// normal (world; 0 beyond the band) and the solid's velocity there (0 for a static one).
 struct GuardSample {
   double distance = 0;
   std::array<double, 3> normal{};
   Vec3 velocity{};
 };
-inline GuardSample sample_guard(const SolidGuard& g, const Vec3& world) {
+inline GuardSample sample_guard(const SolidGuard& g, const std::array<double, 3>& world) {
   GuardSample s;
-  if (!g.moving) {
-    s.distance = g.field->signed_distance(world);
-    if (s.distance < 0) s.normal = g.field->gradient(world);
-    return s;
-  }
-  const Vec3 r{world[0] - g.centre[0], world[1] - g.centre[1], world[2] - g.centre[2]};
-  const Vec3 rest_offset = rotate(g.to_rest, r);
-  const std::array<double, 3> rest{g.rest_centre[0] + rest_offset[0],
-                                   g.rest_centre[1] + rest_offset[1],
-                                   g.rest_centre[2] + rest_offset[2]};
-  s.distance = g.field->signed_distance(rest);
+  const std::array<double, 3> at = field_point(g, world);
+  s.distance = g.field->signed_distance(at);
   if (!(s.distance < 0)) return s;
-  const std::array<double, 3> n = g.field->gradient(rest);
-  s.normal = rotate(transpose(g.to_rest), {n[0], n[1], n[2]});
-  const Vec3 w = cross(g.angular_velocity, r);
-  s.velocity = {g.velocity[0] + w[0], g.velocity[1] + w[1], g.velocity[2] + w[2]};
+  s.normal = world_direction(g, g.field->gradient(at));
+  if (g.moving) {
+    const Vec3 w = cross(g.angular_velocity,
+                         {world[0] - g.centre[0], world[1] - g.centre[1], world[2] - g.centre[2]});
+    s.velocity = {g.velocity[0] + w[0], g.velocity[1] + w[1], g.velocity[2] + w[2]};
+  }
   return s;
 }
 

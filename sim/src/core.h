@@ -54,17 +54,15 @@ struct SolidGuard {
   Vec3 velocity{}, angular_velocity{}; ///< m/s, rad/s (moving)
 };
 
-/// A moving collider's boundary particles (scene colliders[i].motion): their offsets from the
-/// placed origin at time 0 and their own Akinci volumes (a rigid body's own samples: its volumes
-/// do not change as it moves past other walls).
+/// A moving collider's boundary particles (scene colliders[i].motion): their offsets from its
+/// pivot at time 0 (its guard's rest_centre) and their own Akinci volumes (a rigid body's own
+/// samples: its volumes do not change as it moves past other walls).
 struct MovingBody {
-  std::vector<ColliderKey> motion;
-  Vec3 origin{}; ///< world, m: the collider's translation (pivot)
+  std::size_t collider = 0;                             ///< index into Scene::colliders
   std::array<std::array<double, 3>, 3> rest_rotation{}; ///< R at time 0
-  Vec3 rest_centre{};                                   ///< world, m: the pivot at time 0
-  std::vector<Vec3> offsets; ///< world, m: sample - rest_centre at time 0
-  std::vector<double> psi;   ///< kg/m^3
-  std::size_t guard = 0;     ///< its SolidGuard
+  std::vector<Vec3> offsets;                            ///< world, m: sample - the pivot at time 0
+  std::vector<double> psi;                              ///< kg/m^3
+  std::size_t guard = 0;                                ///< its SolidGuard
 };
 
 /// A moving collider as sampled (sampling.cpp): its boundary particles at time 0 (local).

@@ -8,23 +8,21 @@
 #include <algorithm>
 #include <vector>
 
+#include "boundaries.h"
 #include "collider_motion.h"
 #include "core.h"
 
 namespace tait::sim {
 
-/// The Akinci volumes psi_b = rho0 / sum_k W_bk of a set of boundary points among themselves
-/// (Akinci et al. 2012 eqs. 4, 5), in the points' order.
+/// The Akinci volumes of a set of boundary points among themselves (akinci_volumes), in the
+/// points' order.
 template <typename Real>
 std::vector<double> own_boundary_psi(const SolverCore<Real>& core,
                                      const std::vector<Vec3>& points) {
   NeighbourGrid<Real> grid(core.grid_lower(), core.grid_upper(), Real(core.H),
                            std::max(kMinCells, kCellsPerParticle * points.size()));
+  const std::vector<std::uint32_t> order = cell_order(grid, points);
   const std::size_t n = points.size();
-  std::vector<std::uint32_t> keys(n), order(n);
-  for (std::size_t k = 0; k < n; ++k)
-    keys[k] = grid.key_of(Real(points[k][0]), Real(points[k][1]), Real(points[k][2]));
-  grid.sort(keys.data(), n, order.data());
   std::vector<Real> x(n), y(n), z(n);
   for (std::size_t k = 0; k < n; ++k) {
     x[k] = Real(points[order[k]][0]), y[k] = Real(points[order[k]][1]);
@@ -32,12 +30,7 @@ std::vector<double> own_boundary_psi(const SolverCore<Real>& core,
   }
   grid.attach(x.data(), y.data(), z.data(), Real(core.H));
   std::vector<double> psi(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    double sum = 0;
-    grid.for_each_neighbour(
-        k, [&](std::size_t, Real r2) { sum += density_kernel_value(core, double(r2)); });
-    psi[order[k]] = core.rho0 / sum;
-  }
+  akinci_volumes(core, grid, n, [&](std::size_t k, double v) { psi[order[k]] = v; });
   return psi;
 }
 
@@ -51,7 +44,8 @@ template <typename Real> void move_colliders(SolverCore<Real>& core, double time
   std::vector<Real> psi = b.fixed_psi;
   std::vector<Vec3> velocity(points.size(), Vec3{0, 0, 0});
   for (const MovingBody& body : core.bodies) {
-    const RigidPose pose = pose_at(body.motion, body.origin, time);
+    const ColliderSpec& spec = core.scene.colliders[body.collider];
+    const RigidPose pose = pose_at(spec.motion, spec.translation, time);
     // R(t) R(0)^T turns an offset of time 0 into one of now.
     const Matrix3 turn = multiply(pose.rotation, transpose(body.rest_rotation));
     for (std::size_t k = 0; k < body.offsets.size(); ++k) {
@@ -75,7 +69,7 @@ template <typename Real> void move_colliders(SolverCore<Real>& core, double time
     for (int corner = 0; corner < 8; ++corner) {
       Vec3 c{};
       for (int a = 0; a < 3; ++a)
-        c[a] = ((corner >> a) & 1 ? g.rest_upper[a] : g.rest_lower[a]) + o[a] - body.rest_centre[a];
+        c[a] = ((corner >> a) & 1 ? g.rest_upper[a] : g.rest_lower[a]) + o[a] - g.rest_centre[a];
       const Vec3 r = rotate(turn, c);
       for (int a = 0; a < 3; ++a) {
         g.lower[a] = std::min(g.lower[a], pose.centre[a] + r[a] - o[a]);
@@ -83,12 +77,8 @@ template <typename Real> void move_colliders(SolverCore<Real>& core, double time
       }
     }
   }
-  const std::size_t n = points.size();
-  std::vector<std::uint32_t> keys(n), order(n);
-  for (std::size_t k = 0; k < n; ++k)
-    keys[k] = b.grid.key_of(Real(points[k][0]), Real(points[k][1]), Real(points[k][2]));
-  b.grid.sort(keys.data(), n, order.data());
-  for (std::size_t k = 0; k < n; ++k) {
+  const std::vector<std::uint32_t> order = cell_order(b.grid, points);
+  for (std::size_t k = 0; k < points.size(); ++k) {
     const std::size_t from = order[k];
     b.x[k] = Real(points[from][0]), b.y[k] = Real(points[from][1]), b.z[k] = Real(points[from][2]);
     b.psi[k] = psi[from];
@@ -116,10 +106,8 @@ void setup_moving_colliders(SolverCore<Real>& core, const std::vector<MovingSamp
     const ColliderSpec& spec = core.scene.colliders[m.collider];
     const RigidPose rest = pose_at(spec.motion, spec.translation, 0.0);
     MovingBody body;
-    body.motion = spec.motion;
-    body.origin = spec.translation;
+    body.collider = m.collider;
     body.rest_rotation = rest.rotation;
-    body.rest_centre = rest.centre;
     body.guard = m.guard;
     body.psi = own_boundary_psi(core, m.points);
     double reach = 0;

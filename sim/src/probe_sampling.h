@@ -15,7 +15,7 @@
 #include "tait/sim/clusters.h"
 #include "tait/sim/probes.h"
 
-#include "collider_motion.h"
+#include "boundaries.h"
 #include "core.h"
 #include "pressure_solver.h"
 
@@ -89,19 +89,13 @@ template <typename Real> Vec3 wall_normal(const SolverCore<Real>& core, const Ve
   const std::array<double, 3> world{core.origin[0] + local[0], core.origin[1] + local[1],
                                     core.origin[2] + local[2]};
   for (const SolidGuard& g : core.solids) {
-    // The field is of the solid's pose at time 0: a moving one is looked up there.
-    std::array<double, 3> at = world;
-    if (g.moving) {
-      const Vec3 r{world[0] - g.centre[0], world[1] - g.centre[1], world[2] - g.centre[2]};
-      const Vec3 rest = rotate(g.to_rest, r);
-      at = {g.rest_centre[0] + rest[0], g.rest_centre[1] + rest[1], g.rest_centre[2] + rest[2]};
-    }
+    const std::array<double, 3> at = field_point(g, world);
     const double d = std::abs(g.field->signed_distance(at));
     if (d > nearest) continue;
     const std::array<double, 3> n = g.field->gradient(at);
     if (n[0] == 0 && n[1] == 0 && n[2] == 0) continue;
     nearest = d;
-    normal = g.moving ? rotate(transpose(g.to_rest), {n[0], n[1], n[2]}) : Vec3{n[0], n[1], n[2]};
+    normal = world_direction(g, n);
   }
   return normal;
 }

@@ -2,22 +2,28 @@
 // they are sampled at. One part of parse_scene (scene_reader.h).
 #include <algorithm>
 #include <set>
+#include <utility>
 
 #include "scene_reader.h"
 
 namespace tait::sim {
 
+namespace {
+
+// The probe types and their scene names: the one table the name, the parser and the choices in
+// its error read.
+constexpr std::pair<ProbeSpec::Type, const char*> kProbeTypes[] = {
+    {ProbeSpec::Type::pressure, "pressure"},
+    {ProbeSpec::Type::height, "height"},
+    {ProbeSpec::Type::front, "front"},
+    {ProbeSpec::Type::wall_pressure, "wall_pressure"},
+};
+
+} // namespace
+
 const char* probe_type_name(ProbeSpec::Type type) {
-  switch (type) {
-  case ProbeSpec::Type::pressure:
-    return "pressure";
-  case ProbeSpec::Type::height:
-    return "height";
-  case ProbeSpec::Type::front:
-    return "front";
-  case ProbeSpec::Type::wall_pressure:
-    return "wall_pressure";
-  }
+  for (const auto& [t, name] : kProbeTypes)
+    if (t == type) return name;
   return "?";
 }
 
@@ -28,14 +34,19 @@ namespace {
 constexpr double kMaxProbeSamples = 1e7;
 
 const std::vector<std::string>& probe_type_names() {
-  static const std::vector<std::string> names = {"pressure", "height", "front", "wall_pressure"};
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (const auto& entry : kProbeTypes)
+      out.push_back(entry.second);
+    return out;
+  }();
   return names;
 }
 
+// The type of a name the reader has checked against probe_type_names().
 ProbeSpec::Type probe_type(const std::string& name) {
-  if (name == "height") return ProbeSpec::Type::height;
-  if (name == "front") return ProbeSpec::Type::front;
-  if (name == "wall_pressure") return ProbeSpec::Type::wall_pressure;
+  for (const auto& [type, type_name] : kProbeTypes)
+    if (name == type_name) return type;
   return ProbeSpec::Type::pressure;
 }
 

@@ -24,8 +24,6 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* kScriptName = "tait_blender.py";
-// Where the build copies the script, relative to the folder of the tait binary (BUILD/bin).
-constexpr const char* kScriptBesideBinary = "../share/tait/tait_blender.py";
 
 struct BlenderOptions {
   CommonOptions common;
@@ -69,14 +67,7 @@ std::string find_script(const BlenderOptions& options) {
       throw InputError("--script: " + options.script + " is not a file");
     return options.script;
   }
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec && fs::is_regular_file(exe.parent_path() / kScriptBesideBinary))
-    return fs::canonical(exe.parent_path() / kScriptBesideBinary).string();
-#ifdef TAIT_SOURCE_DIR
-  const fs::path source = fs::path(TAIT_SOURCE_DIR) / "scripts/blender" / kScriptName;
-  if (fs::is_regular_file(source)) return source.string();
-#endif
+  if (std::string found = find_shipped_script(kScriptName, "blender"); !found.empty()) return found;
   throw RunError(std::string("blender: cannot find ") + kScriptName + "; give --script PATH");
 }
 

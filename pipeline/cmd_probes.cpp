@@ -21,9 +21,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kScriptName = "plot_probes.py";
-constexpr const char* kScriptBesideBinary = "../share/tait/plot_probes.py";
-// Debian's python3 has python3-matplotlib from scripts/install-deps; TAIT_PYTHON overrides it.
-constexpr const char* kPython = "/usr/bin/python3";
 
 struct ProbesOptions {
   CommonOptions common;
@@ -78,15 +75,9 @@ ProbeTable read_probe_table(const std::string& path) {
 }
 
 std::string find_plot_script() {
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec && fs::is_regular_file(exe.parent_path() / kScriptBesideBinary))
-    return fs::canonical(exe.parent_path() / kScriptBesideBinary).string();
-#ifdef TAIT_SOURCE_DIR
-  const fs::path source = fs::path(TAIT_SOURCE_DIR) / "scripts/probes" / kScriptName;
-  if (fs::is_regular_file(source)) return source.string();
-#endif
-  throw RunError(std::string("probes: cannot find ") + kScriptName);
+  const std::string found = find_shipped_script(kScriptName, "probes");
+  if (found.empty()) throw RunError(std::string("probes: cannot find ") + kScriptName);
+  return found;
 }
 
 void print_summary(const ProbeTable& table) {
@@ -116,8 +107,7 @@ int run_probes(const ProbesOptions& options) {
   if (!options.reference.empty()) read_probe_table(options.reference); // checked before plotting
   print_summary(table);
   if (options.plot.empty()) return 0;
-  const char* python_env = std::getenv("TAIT_PYTHON");
-  const std::string python = python_env && *python_env ? python_env : kPython;
+  const std::string python = python_interpreter();
   if (access(python.c_str(), X_OK) != 0)
     throw RunError("probes: " + python + " not found; --plot needs Debian's python3 with " +
                    "python3-matplotlib (scripts/install-deps, or set TAIT_PYTHON)");

@@ -25,10 +25,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The interpreter of the report: Debian's python3, which has python3-matplotlib and
-// python3-numpy from the install script (scripts/install-deps); a python earlier on PATH (pyenv,
-// a virtualenv) usually lacks matplotlib. TAIT_PYTHON overrides it.
-constexpr const char* kPython = "/usr/bin/python3";
 // Files that identify the source tree (the sweeps read the scenes and the reference data).
 constexpr const char* kSceneMarker = "data/scenes/dam_break_2d_column.json";
 constexpr const char* kReportScript = "scripts/study/report.py";
@@ -159,8 +155,7 @@ int run_study(const StudyOptions& options) {
   const std::string source_dir = find_source_dir(options);
   std::string script = options.report_script;
   if (script.empty()) script = (fs::path(source_dir) / kReportScript).string();
-  const char* python_env = std::getenv("TAIT_PYTHON");
-  const std::string python = python_env && *python_env ? python_env : kPython;
+  const std::string python = python_interpreter();
   if (!options.no_report) { // checked before hours of sweeps, not after
     std::error_code ec;
     if (!fs::is_regular_file(script, ec))

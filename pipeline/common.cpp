@@ -105,6 +105,24 @@ std::string find_program(const std::string& name) {
   return {};
 }
 
+std::string python_interpreter() {
+  const char* env = std::getenv("TAIT_PYTHON");
+  return env && *env ? env : "/usr/bin/python3";
+}
+
+std::string find_shipped_script(const std::string& name, const std::string& source_folder) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  const fs::path beside = exe.parent_path() / ".." / "share" / "tait" / name;
+  if (!ec && fs::is_regular_file(beside)) return fs::canonical(beside).string();
+#ifdef TAIT_SOURCE_DIR
+  const fs::path source = fs::path(TAIT_SOURCE_DIR) / "scripts" / source_folder / name;
+  if (fs::is_regular_file(source)) return source.string();
+#endif
+  return {};
+}
+
 void write_json_atomically(const std::string& path, const nlohmann::json& document) {
   write_file_atomically(path, document.dump(2) + "\n");
 }

@@ -51,6 +51,16 @@ int run_program(const std::vector<std::string>& argv, const std::string& log, st
 /// of that name in a folder of $PATH; "" when there is none.
 std::string find_program(const std::string& name);
 
+/// The interpreter of tait's Python scripts (the study's report, the probes' plot): $TAIT_PYTHON
+/// when set, else Debian's /usr/bin/python3, which has python3-matplotlib and python3-numpy from
+/// scripts/install-deps (a python earlier on PATH, pyenv or a virtualenv, usually lacks them).
+std::string python_interpreter();
+
+/// A script tait ships: the build's copy beside the binary (BUILD/share/tait/NAME, where the build
+/// puts it, so a build is usable on its own), else the source tree's scripts/SOURCE_FOLDER/NAME;
+/// "" when neither exists.
+std::string find_shipped_script(const std::string& name, const std::string& source_folder);
+
 /// Writes a JSON document atomically, pretty-printed.
 void write_json_atomically(const std::string& path, const nlohmann::json& document);
 

@@ -98,11 +98,18 @@ def _smoothed_peaks(series, summary, sensor):
     return peaks
 
 
+def _table(header, rows):
+    """A Markdown table of a header and rows of cells."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
 def _sensor_table(rows, sensors):
     header = ["solver", "spacing (mm)", "fluid particles", "wall time (s)", "steps"]
     for sensor in sensors:
         header += [f"{sensor} impact", f"{sensor} first peak", f"{sensor} plateau"]
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    body = []
     for r in rows:
         cells = [r["solver"], f"{1000 * _num(r['spacing']):.3g}", r["fluid"],
                  _g(_num(r["wall_seconds"])), r["steps"]]
@@ -110,8 +117,8 @@ def _sensor_table(rows, sensors):
             for what in ("impact", "peak", "plateau"):
                 cells.append(f"{_g(_num(r[f'{sensor}_{what}']))} "
                              f"({_pct(_num(r[f'{sensor}_{what}_error']))})")
-        out.append("| " + " | ".join(cells) + " |")
-    return "\n".join(out) + "\n"
+        body.append(cells)
+    return _table(header, body)
 
 
 def section(directory):
@@ -169,14 +176,11 @@ def front_solvers_section(directory):
           "comparison the target RMS ≤ 0.20 is set on; the last columns are over all nine.\n"]
     header = ["solver", "spacing (mm)", "fluid particles", "RMS of Z, T ≤ 3", "RMS of Z, all",
               "bias of Z", "wall time (s)", "stable"]
-    md.append("| " + " | ".join(header) + " |")
-    md.append("|" + "---|" * len(header))
-    for r in rows:
-        md.append("| " + " | ".join([
-            r["solver"], f"{1000 * _num(r['spacing']):.3g}", r["particles"],
-            _g(_num(r["rms_error_early"])), _g(_num(r["rms_error"])), _g(_num(r["bias"])),
-            _g(_num(r["wall_seconds"])), r["stable"]]) + " |")
-    return "\n".join(md) + "\n"
+    md.append(_table(header, [[
+        r["solver"], f"{1000 * _num(r['spacing']):.3g}", r["particles"],
+        _g(_num(r["rms_error_early"])), _g(_num(r["rms_error"])), _g(_num(r["bias"])),
+        _g(_num(r["wall_seconds"])), r["stable"]] for r in rows]))
+    return "\n".join(md)
 
 
 def gate_section(directory):
@@ -193,16 +197,11 @@ def gate_section(directory):
           "single case. *Opening* is the time the gate takes to clear the column's height.\n"]
     header = ["gate speed (m/s)", "opening (s)", "spacing (mm)", "RMS of Z, T ≤ 3", "RMS of Z, all",
               "bias of Z", "points", "wall time (s)"]
-    md.append("| " + " | ".join(header) + " |")
-    md.append("|" + "---|" * len(header))
-    for r in rows:
-        speed = _num(r["gate_speed"])
-        md.append("| " + " | ".join([
-            "no gate" if speed == 0 else _g(speed), _g(_num(r["opening_time"])),
-            f"{1000 * _num(r['spacing']):.3g}", _g(_num(r["rms_error_early"])),
-            _g(_num(r["rms_error"])), _g(_num(r["bias"])),
-            r["points_used"], _g(_num(r["wall_seconds"]))]) + " |")
-    md.append("")
+    md.append(_table(header, [[
+        "no gate" if _num(r["gate_speed"]) == 0 else _g(_num(r["gate_speed"])),
+        _g(_num(r["opening_time"])), f"{1000 * _num(r['spacing']):.3g}",
+        _g(_num(r["rms_error_early"])), _g(_num(r["rms_error"])), _g(_num(r["bias"])),
+        r["points_used"], _g(_num(r["wall_seconds"]))] for r in rows]))
     fig, ax = plt.subplots(figsize=(9, 4.2), dpi=110)
     for speed in sorted({r["gate_speed"] for r in series}, key=_num):
         pts = [(_num(r["T"]), _num(r["Z"])) for r in series if r["gate_speed"] == speed]

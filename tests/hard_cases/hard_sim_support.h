@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -125,6 +127,17 @@ scene(const std::string& container, double spacing, const std::string& fluid,
   return R"({"name": "hard", "container": )" + container + R"(, "particle_spacing": )" + s +
          R"(, "fluid": )" + fluid + R"(, "material": )" + material + R"(, "effects": )" + effects +
          R"(, "time": )" + t + extra + "}";
+}
+
+/// The text of data/scenes/NAME.json of the source tree (the violent impacts are shipped scenes,
+/// which the study's impacts sweep runs too).
+inline std::string shipped_scene(const std::string& name) {
+  const std::string path = std::string(TAIT_SOURCE_DIR) + "/data/scenes/" + name + ".json";
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << path;
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 constexpr const char* kWater = R"({"rest_density": 1000, "viscosity": 0.01})";

@@ -22,33 +22,23 @@ protected:
 INSTANTIATE_TEST_SUITE_P(Solvers, HardCases, ::testing::ValuesIn(kSolvers));
 
 TEST_P(HardCases, BlocksCollidingHeadOnAtFiveMetresPerSecond) {
-  const Figures f = run(GetParam(), "head_on",
-                        scene(R"({"min": [0, 0, 0], "max": [1.0, 0.4, 0.3]})", 0.02,
-                              R"([{"box": {"min": [0.1, 0.0, 0.05], "max": [0.35, 0.2, 0.25]},
-                            "velocity": [5, 0, 0]},
-                           {"box": {"min": [0.65, 0.0, 0.05], "max": [0.9, 0.2, 0.25]},
-                            "velocity": [-5, 0, 0]}])",
-                              R"({"rest_density": 1000, "viscosity": 0.01, "max_speed": 10,
-                           "density_error": 0.01})",
-                              0.3));
+  const Figures f = run(GetParam(), "head_on", shipped_scene("impact_head_on"));
   expect_stable(f);
-  // Held by DFSPH (21.7 m/s measured, 30.8 before its warm start was gated); WCSPH peaks at
-  // 25.1 m/s between frames, 7% above the bound.
+  // Held by DFSPH at this spacing and CFL number (19.7 m/s measured; 30.8 before its warm start
+  // was gated); WCSPH peaks at 25.1 m/s between frames, 7% above the bound. Neither holds it at
+  // finer spacings or (DFSPH) smaller steps: docs/accuracy.md, "Violent impacts".
   check_impact(f, 5.0, 0.4, is_dfsph());
 }
 
 TEST_P(HardCases, BlockThrownIntoAWallAtTwentyMetresPerSecond) {
-  const Figures f = run(GetParam(), "into_wall",
-                        scene(R"({"min": [0, 0, 0], "max": [0.8, 0.5, 0.3]})", 0.02,
-                              R"([{"box": {"min": [0.3, 0.0, 0.05], "max": [0.5, 0.2, 0.25]},
-                              "velocity": [20, 0, 0]}])",
-                              R"({"rest_density": 1000, "viscosity": 0.01, "max_speed": 25,
-                             "density_error": 0.01})",
-                              0.15, 40));
+  const Figures f = run(GetParam(), "into_wall", shipped_scene("impact_into_wall"));
   expect_stable(f);
-  // Not held by either solver (measured 84 m/s with DFSPH, 123 with WCSPH, against 69.4): the
-  // sheet the impact spreads along the wall runs at 2.5-2.8x the impact speed into the tank's
-  // edges, and DFSPH's fastest particle stays at 67-78 m/s whatever the step (CFL 0.4 to 0.05).
+  // Not held by either solver (measured 80 m/s with DFSPH, 123 with WCSPH, against 69.4): the
+  // sheet the impact spreads along the wall at 2.5-2.8x the impact speed runs into the tank's
+  // side walls and turns back along them as a wall jet. The fluid above the bound keeps its share
+  // of the mass as the spacing refines (a resolved jet, not a few squeezed particles) and its
+  // speed rises with refinement and, with DFSPH, with smaller steps: docs/accuracy.md,
+  // "Violent impacts", and the study's impacts sweep.
   check_impact(f, 20.0, 0.5, false);
   if (is_dfsph()) {
     // What the drift adds to the constant-density solve's prediction is bounded by the step
@@ -61,11 +51,7 @@ TEST_P(HardCases, BlockThrownIntoAWallAtTwentyMetresPerSecond) {
 TEST_P(HardCases, BlockThrownIntoACornerAtThirtyMetresPerSecond) {
   // The issue's case: a block thrown at 30 m/s into a corner of a closed tank (towards the
   // corner where the floor meets two walls), default material, water's viscosity.
-  const Figures f = run(GetParam(), "into_corner",
-                        scene(R"({"min": [0, 0, 0], "max": [0.8, 0.5, 0.4]})", 0.02,
-                              R"([{"box": {"min": [0.3, 0.1, 0.1], "max": [0.5, 0.3, 0.3]},
-                              "velocity": [17.32, -17.32, 17.32]}])",
-                              R"({"rest_density": 1000, "viscosity": 0.001})", 0.1, 50));
+  const Figures f = run(GetParam(), "into_corner", shipped_scene("impact_into_corner"));
   expect_stable(f);
   check_impact(f, 30.0, 0.5, false);
 }

@@ -20,7 +20,8 @@ add_library(tait_pipeline STATIC
   study/study_pressure.cpp
   study/study_reconstruct.cpp
   study/study_thin.cpp
-  study/study_validation.cpp)
+  study/study_validation.cpp
+  study/study_impacts.cpp)
 target_include_directories(tait_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tait_pipeline
   PUBLIC tait_core tait_sim tait_reconstruct CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb

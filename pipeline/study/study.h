@@ -65,6 +65,12 @@ struct SolverPlan {
   double spheric_duration = 0;          ///< s
   /// dam_break_gate: gate lifting speeds, m/s (0: no gate), on the column at sweep_spacing.
   std::vector<double> gate_speeds;
+  // impacts (study_impacts.cpp): the violent hard cases, data/scenes/NAME.json, with WCSPH and
+  // DFSPH, at the scene's spacing times each scale (the scene's CFL number), then at the scene's
+  // spacing with each CFL number.
+  std::vector<std::string> impact_scenes;    ///< NAME of data/scenes/NAME.json
+  std::vector<double> impact_spacing_scales; ///< particle_spacing times these
+  std::vector<double> impact_cfl_numbers;    ///< CFL numbers at the scene's spacing
 };
 /// The plan of the quick or the full study.
 SolverPlan solver_plan(bool quick);

@@ -182,4 +182,8 @@ std::vector<std::string> pressure_solvers(const StudySettings& settings, const S
 /// plan.spheric_spacings, its sensors P1 and P3 against Kleefsman et al. (2005).
 std::vector<std::string> spheric_test2(const StudySettings& settings, const SolverPlan& plan);
 
+/// impacts (study_impacts.cpp): the violent hard cases with both pressure solvers, the fastest
+/// fluid and its share of the mass against the spacing and the CFL number.
+std::vector<std::string> impacts(const StudySettings& settings, const SolverPlan& plan);
+
 } // namespace tait::study::internal

@@ -125,6 +125,9 @@ SolverPlan make_plan(bool quick) {
     p.spheric_spacings = {0.05};
     p.spheric_duration = 0.6;
     p.gate_speeds = {0.0, 2.0};
+    // The three hard cases at their own 2 cm only (12 runs, about 10 s on 2 threads).
+    p.impact_scenes = {"impact_into_wall", "impact_into_corner", "impact_head_on"};
+    p.impact_spacing_scales = {1.0};
   } else {
     // Four spacings, halving twice by sqrt(2) steps down to below the shipped scene's 4 mm.
     p.dam_spacings = {0.008, 0.0057, 0.004, 0.0028};
@@ -145,6 +148,12 @@ SolverPlan make_plan(bool quick) {
     p.spheric_duration = 2.2;
     // The gate from fast (the column's 0.23 m cleared in 29 ms) to slow (0.46 s), and none.
     p.gate_speeds = {0.0, 8.0, 4.0, 2.0, 1.0, 0.5};
+    // The hard cases at 2, 1.4 and 1 cm (their 2 cm times 1, 0.7 and 0.5: 900 to 7,600
+    // particles in the wall case) and, at 2 cm, the CFL number at a half, a quarter and an
+    // eighth of the default 0.4.
+    p.impact_scenes = {"impact_into_wall", "impact_into_corner", "impact_head_on"};
+    p.impact_spacing_scales = {1.0, 0.7, 0.5};
+    p.impact_cfl_numbers = {0.2, 0.1, 0.05};
   }
   return p;
 }
@@ -809,8 +818,9 @@ namespace tait::study {
 
 const std::vector<std::string>& solver_sweep_names() {
   static const std::vector<std::string> names = {
-      "dam_break_front", "compressibility",  "cfl",           "kernels_forms",
-      "hydrostatic",     "pressure_solvers", "spheric_test2", "dam_break_gate"};
+      "dam_break_front", "compressibility", "cfl",
+      "kernels_forms",   "hydrostatic",     "pressure_solvers",
+      "spheric_test2",   "dam_break_gate",  "impacts"};
   return names;
 }
 
@@ -832,7 +842,7 @@ std::vector<std::string> run_solver_sweeps(const StudySettings& settings) {
   // Every sweep but the hydrostatic one runs the dam-break column (pressure_solvers also the
   // corner dam break); the scene and the reference are read once for all of them.
   const bool dam_needed = std::any_of(names.begin(), names.end(), [&](const std::string& n) {
-    return n != "hydrostatic" && n != "spheric_test2" && selected(settings, n);
+    return n != "hydrostatic" && n != "spheric_test2" && n != "impacts" && selected(settings, n);
   });
   std::optional<DamBreakScenes> scenes;
   std::vector<ReferencePoint> reference;
@@ -853,6 +863,7 @@ std::vector<std::string> run_solver_sweeps(const StudySettings& settings) {
   if (selected(settings, "spheric_test2")) append(spheric_test2(settings, plan));
   if (selected(settings, "dam_break_gate"))
     append(dam_break_gate(settings, plan, *scenes, reference));
+  if (selected(settings, "impacts")) append(impacts(settings, plan));
   return written;
 }
 

@@ -859,6 +859,13 @@ def validation_section(directory, md):
         md.append(text.rstrip() + "\n")
 
 
+def impacts_section(directory, md):
+    module = sibling_module("impacts_report")
+    text = module.section(directory) if module else ""
+    if text:
+        md.append(text.rstrip() + "\n")
+
+
 def reconstruction_section(directory, md):
     module = sibling_module("reconstruct_report")
     if module is None:
@@ -916,6 +923,7 @@ def main(argv):
     hydrostatic_section(directory, study, md)
     pressure_section(directory, study, md)
     validation_section(directory, md)
+    impacts_section(directory, md)
     reconstruction_section(directory, md)
     path = os.path.join(directory, "accuracy.md")
     tmp = path + ".tmp"

@@ -316,6 +316,40 @@ void check_spheric_csv(const fs::path& out) {
                 static_cast<std::size_t>(std::lround(plan.spheric_duration * 1000) + 1));
 }
 
+// The impacts sweep: one row per scene, solver, spacing and CFL number, in the plan's order; the
+// bound is the hard-case suite's, 3 (v0 + sqrt(2 g h_tank)), from each scene's fastest block and
+// tank; the counts are consistent (no more particles above the bound at once than ever, none more
+// than the fluid), and DFSPH's steps are fewer than WCSPH's in each case (its step is not set by a
+// speed of sound).
+void check_impacts_csv(const fs::path& out) {
+  const tait::study::SolverPlan plan = tait::study::solver_plan(true);
+  const Csv table = read_csv(out / "impacts.csv");
+  const std::size_t per_solver = plan.impact_spacing_scales.size() + plan.impact_cfl_numbers.size();
+  ASSERT_EQ(table.rows.size(), plan.impact_scenes.size() * 2 * per_solver);
+  const double g = 9.81;
+  const std::map<std::string, double> bounds = {
+      {"impact_into_wall", 3 * (20.0 + std::sqrt(2 * g * 0.5))},
+      {"impact_into_corner", 3 * (std::sqrt(3 * 17.32 * 17.32) + std::sqrt(2 * g * 0.5))},
+      {"impact_head_on", 3 * (5.0 + std::sqrt(2 * g * 0.4))}};
+  for (std::size_t k = 0; k < table.rows.size(); ++k) {
+    const auto& row = table.rows[k];
+    const std::size_t scene = k / (2 * per_solver);
+    EXPECT_EQ(row.at("scene"), plan.impact_scenes[scene]);
+    EXPECT_EQ(row.at("solver"), (k / per_solver) % 2 == 0 ? "wcsph" : "dfsph");
+    EXPECT_NEAR(number(row, "bound"), bounds.at(row.at("scene")), 1e-9) << row.at("scene");
+    EXPECT_GT(number(row, "fluid"), 0.0);
+    EXPECT_GT(number(row, "peak_speed"), 0.0);
+    EXPECT_GE(number(row, "peak_speed"), number(row, "speed_fastest_1pct"));
+    EXPECT_LE(number(row, "above_bound_at_once"), number(row, "above_bound_ever"));
+    EXPECT_LE(number(row, "above_bound_ever"), number(row, "fluid"));
+    EXPECT_NEAR(number(row, "peak_over_bound"), number(row, "peak_speed") / number(row, "bound"),
+                1e-9);
+    if (row.at("solver") == "dfsph") {
+      EXPECT_LT(number(row, "steps"), number(table.rows[k - per_solver], "steps"));
+    }
+  }
+}
+
 // The gate sweep: one row per speed, the same particles with and without the gate (the gate's
 // face is a wall gap beyond the column's), and its no-gate row is dam_break_front's case at the
 // same spacing, to the bit.
@@ -431,7 +465,8 @@ void check_report(const fs::path& out) {
                                   "hydrostatic_cost.png",
                                   "pressure_solvers_cost.png",
                                   "pressure_solvers_front.png",
-                                  "pressure_solvers_corner_cost.png"};
+                                  "pressure_solvers_corner_cost.png",
+                                  "impacts_speed.png"};
   for (std::size_t at = md.find("]("); at != std::string::npos; at = md.find("](", at + 2)) {
     const std::size_t end = md.find(')', at);
     const std::string target = md.substr(at + 2, end - at - 2);
@@ -477,6 +512,7 @@ TEST(Study, Quick) {
     check_spheric_csv(out);
     check_gate_csv(out);
     check_front_solvers_csv(out);
+    check_impacts_csv(out);
   }
   {
     SCOPED_TRACE("rows of the reconstruction CSV");

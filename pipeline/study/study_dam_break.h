@@ -4,6 +4,7 @@
 // DFSPH). Not part of the study's interface (study.h).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -100,12 +101,23 @@ private:
   double shipped_eta_ = kNaN;
 };
 
+/// The layer depths, in column widths a, at which the dam-break front is also measured (the
+/// issue's candidate "the front definition"): the farthest point of the bulk where the fluid
+/// stands at least d a above the floor. From 0.05 a (5.7 mm, one to two particles deep at the
+/// sweep's spacings) to 0.2 a (23 mm, the depth the surge keeps over its first half). None of
+/// them is the study's front (the bulk's farthest particle, at any depth); they show how much
+/// of the lead lies in the thin tongue at the tip. How deep a layer the experiment's front
+/// corresponds to is not stated in the papers at hand.
+inline constexpr std::array<double, 4> kFrontDepthsInColumns = {0.05, 0.1, 0.15, 0.2};
+
 /// One sample of a dam-break run.
 struct FrontSample {
   double t = 0;        ///< s
   double front = kNaN; ///< Z_sim = x_front / a
-  int reference = -1;  ///< index of the Martin & Moyce point at this time, or -1
-  bool used = false;   ///< a reference point that enters the front error
+  /// Z of the bulk's farthest point where the layer is at least kFrontDepthsInColumns[k] a deep.
+  std::array<double, kFrontDepthsInColumns.size()> deep_front{};
+  int reference = -1; ///< index of the Martin & Moyce point at this time, or -1
+  bool used = false;  ///< a reference point that enters the front error
 };
 
 struct DamBreakOutcome {
@@ -132,6 +144,8 @@ struct DamBreakOutcome {
   /// first half, before the front's tongue thins out).
   double rms_early = kNaN;
   int points_used = 0;
+  /// The same errors of the fronts at the layer depths kFrontDepthsInColumns.
+  std::array<double, kFrontDepthsInColumns.size()> rms_deep{}, rms_early_deep{}, bias_deep{};
 };
 
 /// The study's stability criteria (study_sim.cpp, "Stability criteria"). The most steps a run

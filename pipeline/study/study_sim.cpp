@@ -213,10 +213,11 @@ std::vector<ReferencePoint> read_reference(const std::string& path) {
   return points;
 }
 
-// Largest x of the largest cluster of particles linked at distance <= link (spray excluded),
-// found with a uniform cell grid of edge `link` (27 cells per particle, not all pairs).
-double bulk_front_x(const std::vector<Vec3>& x, double link) {
-  if (x.empty()) return kNaN;
+// Which particles belong to the largest cluster of particles linked at distance <= link (the
+// bulk, spray excluded), found with a uniform cell grid of edge `link` (27 cells per particle,
+// not all pairs).
+std::vector<char> bulk_members(const std::vector<Vec3>& x, double link) {
+  if (x.empty()) return {};
   Vec3 lo = x[0];
   for (const Vec3& p : x)
     for (int a = 0; a < 3; ++a)
@@ -258,9 +259,42 @@ double bulk_front_x(const std::vector<Vec3>& x, double link) {
     const std::uint32_t r = sets.find(i);
     if (++size[r] > size[largest]) largest = r;
   }
-  double front = -std::numeric_limits<double>::infinity();
+  std::vector<char> member(x.size());
   for (std::uint32_t i = 0; i < x.size(); ++i)
-    if (sets.find(i) == largest) front = std::max(front, x[i][0]);
+    member[i] = sets.find(i) == largest;
+  return member;
+}
+
+// Largest x of the bulk's particles (NaN without particles).
+double bulk_front_x(const std::vector<Vec3>& x, const std::vector<char>& member) {
+  double front = kNaN;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (member[i] && !(x[i][0] <= front)) front = x[i][0];
+  return front;
+}
+
+// Largest x of the bulk's particles in the columns of width `spacing` where the fluid stands at
+// least `depth` above `floor` (the column's top particle's centre plus half a spacing); NaN
+// when no column does.
+double deep_front_x(const std::vector<Vec3>& x, const std::vector<char>& member, double spacing,
+                    double floor, double depth) {
+  struct Column {
+    double surface, farthest;
+  };
+  std::unordered_map<long long, Column> columns;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (!member[i]) continue;
+    const auto index = static_cast<long long>(std::floor(x[i][0] / spacing));
+    const double surface = x[i][1] + 0.5 * spacing - floor;
+    const auto [it, fresh] = columns.try_emplace(index, Column{surface, x[i][0]});
+    if (fresh) continue;
+    it->second.surface = std::max(it->second.surface, surface);
+    it->second.farthest = std::max(it->second.farthest, x[i][0]);
+  }
+  double front = kNaN;
+  for (const auto& entry : columns)
+    if (entry.second.surface >= depth && !(entry.second.farthest <= front))
+      front = entry.second.farthest;
   return front;
 }
 
@@ -393,6 +427,29 @@ void judge_energy(DamBreakOutcome& out) {
   }
 }
 
+namespace {
+
+// The errors of the front at layer depth k over the points the cluster front uses (a depth no
+// column reaches counts as Z = 0).
+void front_errors(DamBreakOutcome& out, const std::vector<ReferencePoint>& reference,
+                  std::size_t k) {
+  double sum2 = 0, sum = 0, early2 = 0;
+  int n = 0, early = 0;
+  for (const FrontSample& s : out.samples) {
+    if (!s.used) continue;
+    const ReferencePoint& point = reference[static_cast<std::size_t>(s.reference)];
+    const double z = std::isnan(s.deep_front[k]) ? 0.0 : s.deep_front[k];
+    const double e = z - point.Z;
+    sum2 += e * e, sum += e, ++n;
+    if (point.T <= kEarlyFrontT) early2 += e * e, ++early;
+  }
+  out.rms_deep[k] = n ? std::sqrt(sum2 / n) : kNaN;
+  out.bias_deep[k] = n ? sum / n : kNaN;
+  out.rms_early_deep[k] = early ? std::sqrt(early2 / early) : kNaN;
+}
+
+} // namespace
+
 DamBreakOutcome run_dam_break(const DamBreakScenes& scenes, const DamBreakCase& c,
                               const std::vector<ReferencePoint>& reference) {
   const DamBreakGeometry& g = scenes.geometry();
@@ -443,8 +500,15 @@ DamBreakOutcome run_dam_break(const DamBreakScenes& scenes, const DamBreakCase& 
     FrontSample sample;
     sample.t = stop.t;
     sample.reference = stop.reference;
-    const double front_x = bulk_front_x(solver.positions(), link) + 0.5 * scene.particle_spacing;
+    const std::vector<Vec3> positions = solver.positions();
+    const std::vector<char> bulk = bulk_members(positions, link);
+    const double front_x = bulk_front_x(positions, bulk) + 0.5 * scene.particle_spacing;
     sample.front = (front_x - g.x0) / g.a;
+    for (std::size_t k = 0; k < kFrontDepthsInColumns.size(); ++k)
+      sample.deep_front[k] = (deep_front_x(positions, bulk, scene.particle_spacing,
+                                           scene.container_min[1], kFrontDepthsInColumns[k] * g.a) +
+                              0.5 * scene.particle_spacing - g.x0) /
+                             g.a;
     // A point counts while the front has never come within the margin of the far wall (and the
     // experiment's front is inside the tank too).
     wall_reached = wall_reached || front_x + wall_margin >= g.far_wall;
@@ -477,6 +541,8 @@ DamBreakOutcome run_dam_break(const DamBreakScenes& scenes, const DamBreakCase& 
     out.bias = sum / out.points_used;
   }
   if (early > 0) out.rms_early = std::sqrt(early2 / early);
+  for (std::size_t k = 0; k < kFrontDepthsInColumns.size(); ++k)
+    front_errors(out, reference, k);
   return out;
 }
 
@@ -569,7 +635,16 @@ std::vector<std::string> dam_break_front(const StudySettings& settings, const So
   CsvTable table = outcome_table({"spacing"}, {"tank_length", "default"});
   CsvTable solvers = outcome_table({"solver", "spacing"}, {"default"});
   CsvTable series{{"spacing", "t", "T", "Z_sim", "Z_exp", "used"}, {}};
+  CsvTable depths{
+      {"solver", "spacing", "depth_in_columns", "depth", "rms_error_early", "rms_error", "bias"},
+      {}};
   const DamBreakGeometry& g = scenes.geometry();
+  auto add_depths = [&](const std::string& solver, double spacing, const DamBreakOutcome& o) {
+    for (std::size_t k = 0; k < kFrontDepthsInColumns.size(); ++k)
+      depths.rows.push_back({solver, cell(spacing), cell(kFrontDepthsInColumns[k]),
+                             cell(kFrontDepthsInColumns[k] * g.a), cell(o.rms_early_deep[k]),
+                             cell(o.rms_deep[k]), cell(o.bias_deep[k])});
+  };
   for (double spacing : plan.dam_spacings) {
     DamBreakCase c;
     c.spacing = spacing;
@@ -579,6 +654,7 @@ std::vector<std::string> dam_break_front(const StudySettings& settings, const So
     const std::string shipped = yes_no(same(spacing, scenes.shipped().particle_spacing));
     add_row(table, {cell(spacing)}, o, {cell(kTankLengthInColumns), shipped});
     add_row(solvers, {"wcsph", cell(spacing)}, o, {shipped});
+    add_depths("wcsph", spacing, o);
     for (const FrontSample& s : o.samples) {
       const double z_exp =
           s.reference >= 0 ? reference[static_cast<std::size_t>(s.reference)].Z : kNaN;
@@ -596,14 +672,17 @@ std::vector<std::string> dam_break_front(const StudySettings& settings, const So
     log_line(settings, "dam_break_front: dfsph at " + cell(spacing) + " m: " + summary(o) +
                            ", RMS for T <= 3 " + fixed(o.rms_early, 3));
     add_row(solvers, {"dfsph", cell(spacing)}, o, {"no"});
+    add_depths("dfsph", spacing, o);
   }
   const std::string a = out_path(settings, "dam_break_front.csv");
   const std::string b = out_path(settings, "dam_break_front_series.csv");
   const std::string d = out_path(settings, "dam_break_front_solvers.csv");
+  const std::string e = out_path(settings, "dam_break_front_depths.csv");
   write_csv(a, table);
   write_csv(b, series);
   write_csv(d, solvers);
-  return {a, b, d};
+  write_csv(e, depths);
+  return {a, b, d, e};
 }
 
 std::vector<std::string> compressibility(const StudySettings& settings, const SolverPlan& plan,

@@ -3,14 +3,17 @@
 Imported by report.py (section(directory) returns the Markdown, or "" without the CSV); it draws
 impacts_speed.png into the study's folder.
 """
-import csv
 import math
 import os
+import sys
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import study_tables  # noqa: E402
 
 # The order and the words the scenes are presented in.
 SCENES = {
@@ -20,28 +23,10 @@ SCENES = {
 }
 
 
-def _read(path):
-    if not os.path.exists(path):
-        return None
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
-def _num(text):
-    try:
-        return float(text)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _g(value, digits=3):
-    return "—" if not math.isfinite(value) else f"{value:.{digits}g}"
-
-
-def _table(header, rows):
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return "\n".join(lines) + "\n"
+_read = study_tables.read
+_num = study_tables.num
+_g = study_tables.g
+_table = study_tables.table
 
 
 def _row(r):

@@ -3,35 +3,25 @@
 Imported by report.py (section(directory) returns the Markdown, or "" without the CSVs); it
 draws spheric_test2_p1.png and spheric_test2_p3.png into the study's folder.
 """
-import csv
 import math
 import os
+import sys
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import study_tables  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 REFERENCE = os.path.join(HERE, "..", "..", "data", "reference")
 
 
-def _read(path):
-    if not os.path.exists(path):
-        return None
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
-def _num(text):
-    try:
-        return float(text)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _g(value, digits=3):
-    return "—" if not math.isfinite(value) else f"{value:.{digits}g}"
+_read = study_tables.read
+_num = study_tables.num
+_g = study_tables.g
 
 
 def _pct(value):
@@ -98,11 +88,7 @@ def _smoothed_peaks(series, summary, sensor):
     return peaks
 
 
-def _table(header, rows):
-    """A Markdown table of a header and rows of cells."""
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return "\n".join(lines) + "\n"
+_table = study_tables.table
 
 
 def _sensor_table(rows, sensors):
@@ -180,6 +166,30 @@ def front_solvers_section(directory):
         r["solver"], f"{1000 * _num(r['spacing']):.3g}", r["particles"],
         _g(_num(r["rms_error_early"])), _g(_num(r["rms_error"])), _g(_num(r["bias"])),
         _g(_num(r["wall_seconds"])), r["stable"]] for r in rows]))
+    depths = _read(os.path.join(directory, "dam_break_front_depths.csv"))
+    if depths:
+        md.append("The same runs with the front taken where the layer is at least d deep (the "
+                  "bulk's farthest particle in the columns one spacing wide whose fluid stands d "
+                  "above the floor; the study's front above is the bulk's farthest particle at any "
+                  "depth). This is the issue's candidate \"the front definition\", measured: how "
+                  "much of the lead lies in the thin tongue at the tip. How deep a layer the "
+                  "experiment's front corresponds to is not stated in the papers at hand. Each "
+                  "cell is the RMS of Z for T ≤ 3, then over all nine points.\n")
+        levels = sorted({r["depth_in_columns"] for r in depths}, key=_num)
+        header = ["solver", "spacing (mm)"] + [
+            f"d = {_g(_num(v))} a ({1000 * _num(next(r['depth'] for r in depths if r['depth_in_columns'] == v)):.3g} mm)"
+            for v in levels]
+        body = []
+        for solver in ("wcsph", "dfsph"):
+            for spacing in sorted({r["spacing"] for r in depths if r["solver"] == solver},
+                                  key=lambda v: -_num(v)):
+                cells = []
+                for v in levels:
+                    r = next(r for r in depths if r["solver"] == solver
+                             and r["spacing"] == spacing and r["depth_in_columns"] == v)
+                    cells.append(f"{_g(_num(r['rms_error_early']))} / {_g(_num(r['rms_error']))}")
+                body.append([solver, f"{1000 * _num(spacing):.3g}"] + cells)
+        md.append(_table(header, body))
     return "\n".join(md)
 
 

@@ -316,6 +316,26 @@ void check_spheric_csv(const fs::path& out) {
                 static_cast<std::size_t>(std::lround(plan.spheric_duration * 1000) + 1));
 }
 
+// The fronts at layer depths: one row per solver, spacing and depth (kFrontDepthsInColumns), the
+// depth in metres d a, and a deeper layer's front never ahead of a shallower one's (its bias no
+// larger), since the columns deep enough for it are deep enough for the shallower one too.
+void check_front_depths_csv(const fs::path& out) {
+  const tait::study::SolverPlan plan = tait::study::solver_plan(true);
+  const Csv table = read_csv(out / "dam_break_front_depths.csv");
+  const std::size_t levels = 4;
+  ASSERT_EQ(table.rows.size(), 2 * plan.dam_spacings.size() * levels);
+  const double a = 0.1143; // dam_break_2d_column.json's column width
+  for (std::size_t k = 0; k < table.rows.size(); ++k) {
+    const auto& row = table.rows[k];
+    EXPECT_NEAR(number(row, "depth"), number(row, "depth_in_columns") * a, 1e-12);
+    if (k % levels == 0) continue;
+    const auto& shallower = table.rows[k - 1];
+    EXPECT_EQ(row.at("spacing"), shallower.at("spacing"));
+    EXPECT_GT(number(row, "depth"), number(shallower, "depth"));
+    EXPECT_LE(number(row, "bias"), number(shallower, "bias") + 1e-12) << row.at("solver");
+  }
+}
+
 // The impacts sweep: one row per scene, solver, spacing and CFL number, in the plan's order; the
 // bound is the hard-case suite's, 3 (v0 + sqrt(2 g h_tank)), from each scene's fastest block and
 // tank; the counts are consistent (no more particles above the bound at once than ever, none more
@@ -513,6 +533,7 @@ TEST(Study, Quick) {
     check_gate_csv(out);
     check_front_solvers_csv(out);
     check_impacts_csv(out);
+    check_front_depths_csv(out);
   }
   {
     SCOPED_TRACE("rows of the reconstruction CSV");

@@ -92,24 +92,38 @@ void parse_wall_friction(const ObjectReader& m, Scene& s, const std::string& fil
 }
 
 // The expected largest speed of a scene, m/s: the dam-break front speed of shallow-water theory,
+// How much faster than a thrown block the fastest flow its impact makes is: the sheet a block
+// spreads where it meets a wall runs at 2.5-2.8 times the block's speed (measured: the study's
+// impacts sweep, docs/accuracy.md), and that sheet's own impact into the next wall is what
+// compresses a WCSPH fluid most. The compression of an impact is acoustic, about v / c_s (the
+// water hammer), not the (v / c_s)^2 of steady flow that density_error's rule assumes, so c_s
+// must be set by the sheet's speed: measured at eta = 1%, a block thrown into a corner at 30 m/s
+// peaks at 30.8% compression with its initial speed counted once (c_s = 334 m/s) and at 12.8%
+// with it counted 3 times (c_s = 934 m/s, 2.4x the steps), a block thrown into a wall at 20 m/s
+// at 15.2%.
+constexpr double kThrownBlockSheetFactor = 3.0;
+
 // 2 sqrt(g H) (Ritter 1892), for the height H of the highest fluid point (or nozzle) above the
-// container floor, plus the largest initial (or nozzle) speed. It is sqrt(2) times the free-fall
-// speed sqrt(2 g H), which this estimate used before and which real flows exceed by 2-2.5x at
-// fronts and splashes (measured: 5.0 m/s in a 0.3 m dam break, free fall 2.4 m/s), so that a
-// scene's density_error was overshot about 4-fold locally (33% peak compression at eta = 5%).
+// container floor, plus kThrownBlockSheetFactor times the largest initial speed of a block (or
+// the nozzle speed, whichever is larger). 2 sqrt(g H) is sqrt(2) times the free-fall speed
+// sqrt(2 g H), which this estimate used before and which real flows exceed by 2-2.5x at fronts
+// and splashes (measured: 5.0 m/s in a 0.3 m dam break, free fall 2.4 m/s), so that a scene's
+// density_error was overshot about 4-fold locally (33% peak compression at eta = 5%). A nozzle's
+// stream is not thrown at a wall as a block: its speed counts once (not measured otherwise).
 double expected_max_speed(const Scene& s) {
-  double top_y = s.container_min[1], v0 = 0;
+  double top_y = s.container_min[1], block_speed = 0, nozzle_speed = 0;
   auto speed = [](const Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); };
   for (const FluidBlock& b : s.fluid) {
     top_y = std::max(top_y, b.shape == FluidBlock::Shape::box ? b.max[1] : b.center[1] + b.radius);
-    v0 = std::max(v0, speed(b.velocity));
+    block_speed = std::max(block_speed, speed(b.velocity));
   }
-  // Emitted fluid: its nozzle height and its speed count as a block's.
+  // Emitted fluid: its nozzle height counts as a block's.
   for (const Emitter& em : s.emitters) {
     top_y = std::max(top_y, em.center[1]);
-    v0 = std::max(v0, speed(em.velocity));
+    nozzle_speed = std::max(nozzle_speed, speed(em.velocity));
   }
-  return 2 * std::sqrt(speed(s.gravity) * (top_y - s.container_min[1])) + v0;
+  return 2 * std::sqrt(speed(s.gravity) * (top_y - s.container_min[1])) +
+         std::max(kThrownBlockSheetFactor * block_speed, nozzle_speed);
 }
 
 // WCSPH's equation of state: the Tait stiffness from whichever of stiffness, speed_of_sound and

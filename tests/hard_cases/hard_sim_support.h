@@ -100,15 +100,17 @@ inline void expect_stable(const Figures& f, bool walls = true) {
   }
 }
 
-// The violent-impact bound of issue 15: no particle, after any step, faster than 3 x (the
-// fastest initial speed + the free-fall speed over the tank's height). Printed for every impact
-// case; asserted where `asserted` (the cases it holds for: the others are open in the issue,
-// whose note gives the figures).
+// The violent-impact bounds of issue 15. Compression within kMaxCompression after every step
+// (not only at the frames), always asserted. No particle, after any step, faster than 3 x (the
+// fastest initial speed + the free-fall speed over the tank's height): printed for every impact
+// case, asserted where `asserted` (the cases it holds for; why it does not hold for the others
+// is measured in docs/accuracy.md, "Violent impacts").
 inline void check_impact(const Figures& f, double initial_speed, double tank_height,
                          bool asserted) {
   const double bound = 3.0 * (initial_speed + std::sqrt(2.0 * 9.81 * tank_height));
   std::printf("[ impact ] fastest particle %.2f m/s against the bound %.2f m/s (%.2fx)%s\n",
               f.peak_speed, bound, f.peak_speed / bound, asserted ? "" : ", not asserted");
+  EXPECT_LE(f.peak_density_error, kMaxCompression);
   if (asserted) {
     EXPECT_LE(f.peak_speed, bound);
   }

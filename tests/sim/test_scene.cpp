@@ -83,6 +83,16 @@ TEST(Scene, StiffnessFromEachSource) {
                              R"({"viscosity": 0.1, "density_error": 0.04})"),
                   "c.json");
   EXPECT_NEAR(c.material.speed_of_sound, 2 * std::sqrt(9.81 * 0.2) / 0.2, 1e-9);
+  // A thrown block counts 3 times its speed (the sheets its impact spreads at a wall run at
+  // 2.5-2.8x it): here 4 m/s, in a block whose top is 0.2 m above the floor.
+  const Scene d =
+      parse_scene(scene_json(kEffects, R"([{"box": {"min": [0, 0, 0], "max": [0.2, 0.2, 0.2]},
+                                "velocity": [0, -4, 0]}])",
+                             R"({"min": [0,0,0], "max": [0.4,0.4,0.4]})",
+                             R"({"viscosity": 0.1, "density_error": 0.01})"),
+                  "d.json");
+  EXPECT_NEAR(d.material.max_speed, 2 * std::sqrt(9.81 * 0.2) + 3 * 4.0, 1e-12);
+  EXPECT_NEAR(d.material.speed_of_sound, d.material.max_speed / 0.1, 1e-9);
   expect_error(scene_json(kEffects, kBox, R"({"min": [0,0,0], "max": [0.4,0.4,0.4]})",
                           R"({"viscosity": 0.1, "stiffness": 5, "speed_of_sound": 3})"),
                "material: give at most one of");

@@ -93,8 +93,8 @@ struct Material {
   double surface_tension_target_sigma = 0.0;
   /// Expected largest speed, m/s: with WCSPH's density_error (eta), c_s = v_max / sqrt(eta); with
   /// DFSPH, the artificial viscosity's signal speed is v_max itself. Always
-  /// filled by parse_scene (the scene's value, else the dam-break estimate, or 0 when the scene has
-  /// no gravity or motion to estimate it from).
+  /// filled by parse_scene (the scene's value, else the dam-break front speed plus 3 x the fastest
+  /// block's initial speed, or 0 when the scene has no gravity or motion to estimate it from).
   double max_speed = 0.0;
 };
 

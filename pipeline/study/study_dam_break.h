@@ -114,7 +114,8 @@ inline constexpr std::array<double, 4> kFrontDepthsInColumns = {0.05, 0.1, 0.15,
 struct FrontSample {
   double t = 0;        ///< s
   double front = kNaN; ///< Z_sim = x_front / a
-  /// Z of the bulk's farthest point where the layer is at least kFrontDepthsInColumns[k] a deep.
+  /// Z of the bulk's farthest point where the layer is at least kFrontDepthsInColumns[k] a deep
+  /// (taken at the experiment's times only, where it enters the front errors).
   std::array<double, kFrontDepthsInColumns.size()> deep_front{};
   int reference = -1; ///< index of the Martin & Moyce point at this time, or -1
   bool used = false;  ///< a reference point that enters the front error

@@ -20,8 +20,8 @@ using json = nlohmann::json;
 
 namespace {
 
-// The share of the fluid whose speed the `speed_share` column reports: the speed exceeded by 1%
-// of the particles, the fastest step's. A share, not a count, so that it means the same mass at
+// The share of the fluid whose speed the `speed_fastest_1pct` column reports: the speed exceeded by
+// 1% of the particles, the fastest step's. A share, not a count, so that it means the same mass at
 // every spacing; 1%, so that it is at least 9 particles at the coarsest spacing (900-2,250).
 constexpr double kFastShare = 0.01;
 

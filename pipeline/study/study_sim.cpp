@@ -429,23 +429,34 @@ void judge_energy(DamBreakOutcome& out) {
 
 namespace {
 
-// The errors of the front at layer depth k over the points the cluster front uses (a depth no
-// column reaches counts as Z = 0).
-void front_errors(DamBreakOutcome& out, const std::vector<ReferencePoint>& reference,
-                  std::size_t k) {
+// A front's errors against the experiment over the samples that enter the front error.
+struct FrontErrors {
+  double rms = kNaN, bias = kNaN, rms_early = kNaN;
+  int points = 0;
+};
+
+// The errors of the front z_of(sample) (dimensionless Z) over the used samples; rms_early over
+// those with T <= kEarlyFrontT.
+template <class ZOf>
+FrontErrors front_errors(const std::vector<FrontSample>& samples,
+                         const std::vector<ReferencePoint>& reference, ZOf&& z_of) {
   double sum2 = 0, sum = 0, early2 = 0;
-  int n = 0, early = 0;
-  for (const FrontSample& s : out.samples) {
+  int early = 0;
+  FrontErrors out;
+  for (const FrontSample& s : samples) {
     if (!s.used) continue;
     const ReferencePoint& point = reference[static_cast<std::size_t>(s.reference)];
-    const double z = std::isnan(s.deep_front[k]) ? 0.0 : s.deep_front[k];
-    const double e = z - point.Z;
-    sum2 += e * e, sum += e, ++n;
+    const double e = z_of(s) - point.Z;
+    sum2 += e * e, sum += e;
+    ++out.points;
     if (point.T <= kEarlyFrontT) early2 += e * e, ++early;
   }
-  out.rms_deep[k] = n ? std::sqrt(sum2 / n) : kNaN;
-  out.bias_deep[k] = n ? sum / n : kNaN;
-  out.rms_early_deep[k] = early ? std::sqrt(early2 / early) : kNaN;
+  if (out.points > 0) {
+    out.rms = std::sqrt(sum2 / out.points);
+    out.bias = sum / out.points;
+  }
+  if (early > 0) out.rms_early = std::sqrt(early2 / early);
+  return out;
 }
 
 } // namespace
@@ -504,7 +515,8 @@ DamBreakOutcome run_dam_break(const DamBreakScenes& scenes, const DamBreakCase& 
     const std::vector<char> bulk = bulk_members(positions, link);
     const double front_x = bulk_front_x(positions, bulk) + 0.5 * scene.particle_spacing;
     sample.front = (front_x - g.x0) / g.a;
-    for (std::size_t k = 0; k < kFrontDepthsInColumns.size(); ++k)
+    // The fronts at layer depths enter only the front errors, at the experiment's times.
+    for (std::size_t k = 0; stop.reference >= 0 && k < kFrontDepthsInColumns.size(); ++k)
       sample.deep_front[k] = (deep_front_x(positions, bulk, scene.particle_spacing,
                                            scene.container_min[1], kFrontDepthsInColumns[k] * g.a) +
                               0.5 * scene.particle_spacing - g.x0) /
@@ -526,23 +538,18 @@ DamBreakOutcome run_dam_break(const DamBreakScenes& scenes, const DamBreakCase& 
   judge_energy(out);
 
   // Front error over the experimental points reached with the front clear of the far wall.
-  double sum2 = 0, sum = 0, early2 = 0;
-  int early = 0;
-  for (const FrontSample& s : out.samples) {
-    if (!s.used) continue;
-    const ReferencePoint& point = reference[static_cast<std::size_t>(s.reference)];
-    const double e = s.front - point.Z;
-    sum2 += e * e, sum += e;
-    ++out.points_used;
-    if (point.T <= kEarlyFrontT) early2 += e * e, ++early;
+  const FrontErrors cluster =
+      front_errors(out.samples, reference, [](const FrontSample& s) { return s.front; });
+  out.points_used = cluster.points;
+  out.rms = cluster.rms, out.bias = cluster.bias, out.rms_early = cluster.rms_early;
+  // The fronts at layer depths over the same points (a depth no column reaches counts as Z = 0).
+  for (std::size_t k = 0; k < kFrontDepthsInColumns.size(); ++k) {
+    const FrontErrors deep = front_errors(out.samples, reference, [k](const FrontSample& s) {
+      return std::isnan(s.deep_front[k]) ? 0.0 : s.deep_front[k];
+    });
+    out.rms_deep[k] = deep.rms, out.bias_deep[k] = deep.bias;
+    out.rms_early_deep[k] = deep.rms_early;
   }
-  if (out.points_used > 0) {
-    out.rms = std::sqrt(sum2 / out.points_used);
-    out.bias = sum / out.points_used;
-  }
-  if (early > 0) out.rms_early = std::sqrt(early2 / early);
-  for (std::size_t k = 0; k < kFrontDepthsInColumns.size(); ++k)
-    front_errors(out, reference, k);
   return out;
 }
 

@@ -91,7 +91,6 @@ void parse_wall_friction(const ObjectReader& m, Scene& s, const std::string& fil
   }
 }
 
-// The expected largest speed of a scene, m/s: the dam-break front speed of shallow-water theory,
 // How much faster than a thrown block the fastest flow its impact makes is: the sheet a block
 // spreads where it meets a wall runs at 2.5-2.8 times the block's speed (measured: the study's
 // impacts sweep, docs/accuracy.md), and that sheet's own impact into the next wall is what
@@ -103,6 +102,7 @@ void parse_wall_friction(const ObjectReader& m, Scene& s, const std::string& fil
 // at 15.2%.
 constexpr double kThrownBlockSheetFactor = 3.0;
 
+// The expected largest speed of a scene, m/s: the dam-break front speed of shallow-water theory,
 // 2 sqrt(g H) (Ritter 1892), for the height H of the highest fluid point (or nozzle) above the
 // container floor, plus kThrownBlockSheetFactor times the largest initial speed of a block (or
 // the nozzle speed, whichever is larger). 2 sqrt(g H) is sqrt(2) times the free-fall speed

@@ -10,6 +10,7 @@ add_library(tait_sim
   src/effects.cpp
   src/sampling.cpp
   src/surface_tension_sigma.cpp
+  src/wall_law.cpp
   src/checkpoint.cpp
   src/time_step.cpp
   src/solver.cpp

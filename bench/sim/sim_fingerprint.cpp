@@ -78,10 +78,11 @@ std::vector<Config> configurations() {
   for (const char* kernel : kernels)
     for (const char* form : forms)
       for (const char* precision : precisions)
-        for (unsigned bits = 0; bits < 96; ++bits) {
+        for (unsigned bits = 0; bits < 160; ++bits) {
           const bool gravity = bits & 1, viscosity = bits & 2, artificial = bits & 4;
-          const int walls = (bits >> 3) % 3;   // 0 none, 1 walls, 2 walls + friction
-          const int surface = (bits / 24) % 4; // 0 none, 1 pressure, 2 + akinci, 3 + becker
+          // 0 none, 1 walls, 2 walls + friction, 3 walls + wall law, 4 walls + friction + law
+          const int walls = (bits >> 3) % 5;
+          const int surface = (bits / 40) % 4; // 0 none, 1 pressure, 2 + akinci, 3 + becker
           std::string effects, material, name;
           auto effect = [&](const char* e) {
             effects += std::string(effects.empty() ? "" : ", ") + "\"" + e + "\"";
@@ -93,7 +94,12 @@ std::vector<Config> configurations() {
           if (artificial)
             effect("artificial_viscosity"), material += R"(, "artificial_viscosity": 0.1)";
           if (walls >= 1) effect("walls");
-          if (walls == 2) effect("wall_friction"), material += R"(, "wall_friction": 0.05)";
+          if (walls == 2 || walls == 4)
+            effect("wall_friction"), material += R"(, "wall_friction": 0.05)";
+          if (walls >= 3) {
+            effect("wall_law");
+            if (!viscosity) material += R"(, "viscosity": 0.001)"; // the law's nu
+          }
           if (surface >= 2) effect("surface_tension");
           if (surface == 2)
             material += R"(, "surface_tension": {"model": "akinci", "sigma": 0.07})";
@@ -115,6 +121,11 @@ std::vector<Config> configurations() {
                    scene_json(base, water, solver, R"(, "open": ["x_max", "y_max"])"), false});
     out.push_back(
         {std::string("relaxation/") + precision, scene_json(base, water, solver, ""), true});
+    out.push_back({std::string("slip_faces/") + precision,
+                   scene_json(base + std::string(R"(, "wall_friction", "wall_law")"),
+                              water + std::string(R"(, "wall_friction": 0.05)"), solver,
+                              R"(, "slip": ["z_min", "x_max"])"),
+                   false});
   }
   return out;
 }

@@ -185,6 +185,7 @@ template <typename Real> struct SolverCore {
   double viscosity_sound_speed = 0; ///< the artificial viscosity's c, m/s
   double surface_tension = 0;       ///< the surface tension model's coefficient
   double sigma = 0;                 ///< the surface tension it gives, N/m
+  double wall_shear_scale = 0;      ///< wall_law: w0 / C_wet, 1/m (effects/wall_law.h)
   CubicSplineSet<Real> cubic;       ///< kernels, both built (one is used)
   MullerSet<Real> muller;
   FluidParticles<Real> fluid;

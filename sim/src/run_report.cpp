@@ -72,6 +72,10 @@ nlohmann::json run_report(const Scene& scene, const RunResult& result, int threa
   for (int f = 0; f < kFaceCount; ++f)
     if (scene.open_faces[f]) open.push_back(face_name(f));
   doc["open_faces"] = open;
+  std::vector<std::string> slip;
+  for (int f = 0; f < kFaceCount; ++f)
+    if (scene.slip_faces[f]) slip.push_back(face_name(f));
+  doc["slip_faces"] = slip;
   doc["particles_removed"] = result.counters.removed;
   doc["particles_emitted"] = result.counters.emitted;
   doc["fluid_particles_at_end"] =

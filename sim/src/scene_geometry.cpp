@@ -3,6 +3,7 @@
 #include "scene_reader.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 
@@ -13,30 +14,46 @@ namespace tait::sim::scene_parse {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// A list of container face names (container.open, container.slip) into flags by face index.
+std::array<bool, kFaceCount> parse_faces(const ObjectReader& c, const char* key,
+                                         const std::string& file) {
+  std::array<bool, kFaceCount> flags{};
+  if (!c.has(key)) return flags;
+  const std::string where = std::string("container.") + key;
+  const json& list = c.at(key);
+  require(list.is_array(), file, where, "expected an array of face names, got " + type_name(list));
+  std::vector<std::string> known;
+  for (int f = 0; f < kFaceCount; ++f)
+    known.emplace_back(face_name(f));
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string path = where + "[" + std::to_string(i) + "]";
+    require(list[i].is_string(), file, path, "expected a face name, got " + type_name(list[i]));
+    const std::string name = list[i].get<std::string>();
+    const auto found = std::find(known.begin(), known.end(), name);
+    require(found != known.end(), file, path,
+            "unknown face \"" + name + "\"" + did_you_mean(name, known) +
+                "; faces: " + join(known));
+    const std::size_t f = static_cast<std::size_t>(found - known.begin());
+    require(!flags[f], file, path, "\"" + name + "\" is listed twice");
+    flags[f] = true;
+  }
+  return flags;
+}
+
+} // namespace
+
 void parse_container(const ObjectReader& top, Scene& s, const std::string& file) {
-  const ObjectReader c = top.object("container", {"min", "max", "open"});
+  const ObjectReader c = top.object("container", {"min", "max", "open", "slip"});
   s.container_min = c.vec3("min", {}, true);
   s.container_max = c.vec3("max", {}, true);
-  if (c.has("open")) {
-    const json& open = c.at("open");
-    require(open.is_array(), file, "container.open",
-            "expected an array of face names, got " + type_name(open));
-    std::vector<std::string> known;
-    for (int f = 0; f < kFaceCount; ++f)
-      known.emplace_back(face_name(f));
-    for (std::size_t i = 0; i < open.size(); ++i) {
-      const std::string path = "container.open[" + std::to_string(i) + "]";
-      require(open[i].is_string(), file, path, "expected a face name, got " + type_name(open[i]));
-      const std::string name = open[i].get<std::string>();
-      const auto found = std::find(known.begin(), known.end(), name);
-      require(found != known.end(), file, path,
-              "unknown face \"" + name + "\"" + did_you_mean(name, known) +
-                  "; faces: " + join(known));
-      const std::size_t f = static_cast<std::size_t>(found - known.begin());
-      require(!s.open_faces[f], file, path, "\"" + name + "\" is listed twice");
-      s.open_faces[f] = true;
-    }
-  }
+  s.open_faces = parse_faces(c, "open", file);
+  s.slip_faces = parse_faces(c, "slip", file);
+  for (int f = 0; f < kFaceCount; ++f)
+    require(!(s.open_faces[f] && s.slip_faces[f]), file, "container.slip",
+            "\"" + std::string(face_name(f)) +
+                "\" is open (container.open): it has no wall to slip along");
   for (int a = 0; a < 3; ++a)
     require(s.container_max[a] - s.container_min[a] >= 2 * s.particle_spacing, file,
             "container.max",

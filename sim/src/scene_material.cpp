@@ -89,6 +89,19 @@ void parse_wall_friction(const ObjectReader& m, Scene& s, const std::string& fil
     require(mat.wall_friction == 0, file, "material.wall_friction",
             "is set but the effect \"wall_friction\" is not listed");
   }
+  // The law of the wall's Reynolds number is u y / nu: it needs the fluid's viscosity.
+  if (s.effects.has(Effect::wall_law))
+    require(mat.viscosity > 0, file, "material.viscosity",
+            "the effect \"wall_law\" is listed, so the viscosity must be positive (Pa s; the law "
+            "of the wall's sublayer is mu u / y)");
+  // Slip faces say which walls give the law of the wall no shear: without it they mean nothing.
+  bool any_slip = false;
+  for (bool slip : s.slip_faces)
+    any_slip = any_slip || slip;
+  if (any_slip)
+    require(s.effects.has(Effect::wall_law), file, "container.slip",
+            "names faces without wall shear, but the effect \"wall_law\" is not listed (slip "
+            "faces are the law of the wall's; \"wall_friction\" acts on every wall)");
 }
 
 // How much faster than a thrown block the fastest flow its impact makes is: the sheet a block

@@ -10,6 +10,7 @@
 #include "boundaries.h"
 #include "core.h"
 #include "effects/surface_tension.h"
+#include "effects/wall_law.h"
 #include "moving_colliders.h"
 #include "neighbours.h"
 #include "pressure_solver.h"
@@ -21,6 +22,10 @@
 #include "step.h"
 
 namespace tait::sim {
+
+/// Distance (m) between a flat wall's boundary layer and the first fluid layer at which that
+/// layer starts at rest density (sampling.cpp, see sample_scene).
+double wall_gap(const Scene& scene);
 
 /// Initial mass: an interior particle of the lattice has density exactly rho0 (Akinci et al.
 /// 2012 and Ihmsen et al. 2014 choose m = rho0 V; here V = 1 / sum_lattice W, the lattice sum
@@ -106,6 +111,13 @@ template <typename Real> void setup_core(SolverCore<Real>& core, InitialState st
   core.mass = lattice_particle_mass(core);
   core.sigma = surface_tension_sigma(scene, core.mass);
   core.surface_tension = surface_tension_coefficient(scene, core.mass);
+  if (scene.effects.has(Effect::wall_law)) {
+    // In double, with the scene's density kernel, whatever the solver's precision.
+    const double s = scene.particle_spacing, gap = wall_gap(scene);
+    core.wall_shear_scale = scene.solver.kernel == KernelFamily::muller
+                                ? wall_shear_scale(MullerSet<double>(core.H), s, gap, core.H)
+                                : wall_shear_scale(CubicSplineSet<double>(core.H), s, gap, core.H);
+  }
   if (scene.effects.has(Effect::walls)) setup_boundary(core, state.boundary);
   core.solids = std::move(state.solids);
   setup_moving_colliders(core, state.moving);

@@ -41,6 +41,7 @@ template <typename Real> double choose_dt(const SolverCore<Real>& core, StepLimi
   in.viscosity_sound_speed = core.viscosity_sound_speed;
   in.max_speed = std::max({std::sqrt(core.v2max), core.emitter_speed, core.collider_speed});
   in.sigma = core.sigma;
+  in.wall_shear_scale = core.wall_shear_scale;
   in.solver_limit = core.pressure->step_limit();
   return choose_dt(in, std::sqrt(core.a2max), limit);
 }

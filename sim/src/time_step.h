@@ -22,6 +22,7 @@ struct StepInputs {
   double viscosity_sound_speed = 0; ///< the artificial viscosity's sound speed, m/s
   double max_speed = 0;             ///< fastest particle or nozzle, m/s
   double sigma = 0;                 ///< surface tension, N/m
+  double wall_shear_scale = 0;      ///< wall_law's w0 / C_wet, 1/m (effects/wall_law.h)
   /// the pressure solver's own bound (DFSPH's on its density prediction), s
   double solver_limit = std::numeric_limits<double>::infinity();
 };

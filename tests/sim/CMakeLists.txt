@@ -27,6 +27,8 @@ tait_add_test(test_sim_dfsph_slow SOURCES test_dfsph_slow.cpp test_helpers.cpp L
 tait_add_test(test_sim_neighbour_lists SOURCES test_neighbour_lists.cpp LIBS tait_sim)
 target_include_directories(test_sim_neighbour_lists PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
 target_compile_options(test_sim_neighbour_lists PRIVATE -fopenmp-simd)
+# The law of the wall: Spalding's formula, the slab's floor drag against the law's integral.
+tait_add_test(test_sim_wall_law SOURCES test_wall_law.cpp test_helpers.cpp LIBS tait_sim)
 # Probes against brute-force oracles and the hydrostatic tank; their scene keys.
 tait_add_test(test_sim_probes SOURCES test_probes.cpp test_helpers.cpp LIBS tait_sim)
 # Moving colliders: the pose against its keys, a pushed box, a lifted gate, the motion keys.

@@ -16,6 +16,7 @@
 #include "term.h"
 #include "viscosity.h"
 #include "wall_friction.h"
+#include "wall_law.h"
 
 namespace tait::sim {
 
@@ -27,7 +28,8 @@ template <class... Ts> struct TermList {};
 template <typename Real, class K, PressureForm F>
 using PairTerms = TermList<PressureTerm<Real, K, F>, BoundaryPressureTerm<Real, K>,
                            ArtificialViscosityTerm<Real, K>, SurfaceTensionTerm<Real, K>,
-                           WallFrictionTerm<Real, K>, ViscosityTerm<Real, K>, GravityTerm<Real, K>>;
+                           WallFrictionTerm<Real, K>, WallLawTerm<Real, K>, ViscosityTerm<Real, K>,
+                           GravityTerm<Real, K>>;
 
 /// True when term T is composed for the effect set `mask`.
 template <class T> constexpr bool term_active(unsigned mask) {

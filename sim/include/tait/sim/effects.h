@@ -26,6 +26,9 @@ enum class Effect : unsigned {
   /// Surface tension (material.surface_tension): Akinci et al. 2013 cohesion and curvature, or
   /// Becker & Teschner 2007 cohesion.
   surface_tension,
+  /// The shear of the law of the wall (Spalding 1961) on the fluid next to the boundary
+  /// particles: the friction of a boundary layer too thin for the particle spacing to resolve.
+  wall_law,
 };
 
 /// Which neighbours an effect's term sums over: what its evaluation counter counts.
@@ -88,6 +91,11 @@ inline constexpr EffectInfo kEffectTable[] = {
      "acts on a pressure-bound fluid", EffectPairs::fluid, StepLimit::capillary, false,
      "surface_tension", R"({"model": "akinci", "coefficient": 0.05})",
      "Akinci et al. 2013 cohesion and curvature, or Becker & Teschner 2007 eq. 13 cohesion"},
+    // Its strength is the fluid's own viscosity (the law's only material input); the viscous
+    // limit bounds its sublayer drag, the CFL condition its log-layer drag (effects/wall_law.h).
+    {Effect::wall_law, "wall_law", effect_bit(Effect::walls), "is the shear on the walls",
+     EffectPairs::boundary, StepLimit::viscous, false, "viscosity", "0.001",
+     "smooth-wall law of the wall (Spalding 1961) on the fluid next to the boundary particles"},
 };
 
 /// Number of effects (the size of per-effect counter arrays, indexed by effect_index()).

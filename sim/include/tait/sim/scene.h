@@ -242,6 +242,9 @@ struct Scene {
   /// container.open: faces without a wall, by index 2 axis + side. Fluid leaving through one is
   /// removed once it is a support radius beyond the box (counted in run.json).
   std::array<bool, kFaceCount> open_faces{};
+  /// container.slip: faces whose wall gives no shear (wall_law leaves its boundary particles out),
+  /// by index 2 axis + side: the symmetry planes of a slab standing for a 2-D flow.
+  std::array<bool, kFaceCount> slip_faces{};
   std::vector<FluidBlock> fluid;
   std::vector<ColliderSpec> colliders; ///< mesh colliders (static solids), in scene order
   std::vector<Emitter> emitters;       ///< nozzles adding fluid during the run

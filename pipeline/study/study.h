@@ -62,6 +62,8 @@ struct SolverPlan {
   // spheric_test2 (study_validation.cpp): data/scenes/spheric_test2.json with WCSPH and DFSPH at
   // each spacing, for the simulated time given.
   std::vector<double> spheric_spacings; ///< particle spacings, m
+  /// spacings of the runs with the effect wall_law (both solvers), m
+  std::vector<double> spheric_wall_law_spacings;
   double spheric_duration = 0;          ///< s
   /// dam_break_gate: gate lifting speeds, m/s (0: no gate), on the column at sweep_spacing.
   std::vector<double> gate_speeds;

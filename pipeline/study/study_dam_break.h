@@ -75,6 +75,10 @@ struct DamBreakCase {
   /// > 0: the column is held by a gate (data/meshes/gate_plate.obj) lifted at this speed, m/s,
   /// from t = 0 (dam_break_gate); 0: no gate, the column stands free at t = 0.
   double gate_speed = 0;
+  /// The effect wall_law on the floor and the end walls (the slab's z faces slip: they stand for
+  /// the symmetry planes of the 2-D flow): the bed friction of a boundary layer the spacing
+  /// cannot resolve.
+  bool wall_law = false;
 };
 
 struct DamBreakGeometry {

@@ -123,6 +123,7 @@ SolverPlan make_plan(bool quick) {
     p.corner_window = 0.1;
     // SPHERIC Test 2 at 5 cm (5,000 particles) to just past the impact's peak.
     p.spheric_spacings = {0.05};
+    p.spheric_wall_law_spacings = {0.05};
     p.spheric_duration = 0.6;
     p.gate_speeds = {0.0, 2.0};
     // The three hard cases at their own 2 cm only (12 runs, about 10 s on 2 threads).
@@ -145,6 +146,8 @@ SolverPlan make_plan(bool quick) {
     // SPHERIC Test 2 over the impact and the plateau after it (T = t sqrt(g/H) up to 9.3), at the
     // shipped 2 cm (84k particles) and two coarser spacings.
     p.spheric_spacings = {0.04, 0.03, 0.02};
+    // With the law of the wall at the coarsest and the shipped spacing (10 more minutes).
+    p.spheric_wall_law_spacings = {0.04, 0.02};
     p.spheric_duration = 2.2;
     // The gate from fast (the column's 0.23 m cleared in 29 ms) to slow (0.46 s), and none.
     p.gate_speeds = {0.0, 8.0, 4.0, 2.0, 1.0, 0.5};
@@ -363,6 +366,10 @@ sim::Scene DamBreakScenes::make(const DamBreakCase& c, double duration) const {
   if (!std::isnan(c.cfl)) doc["time"]["cfl"] = c.cfl;
   if (!c.kernel.empty()) doc["solver"]["kernel"] = c.kernel;
   if (!c.pressure_force.empty()) doc["solver"]["pressure_force"] = c.pressure_force;
+  if (c.wall_law) {
+    doc["effects"].push_back("wall_law");
+    doc["container"]["slip"] = {"z_min", "z_max"};
+  }
   if (c.gate_speed > 0) {
     // The gate: its face kGateGap spacings beyond the column's face, across the whole depth,
     // lifted by kGateLift at gate_speed from t = 0 (two keys: at that speed from the start).
@@ -681,15 +688,41 @@ std::vector<std::string> dam_break_front(const StudySettings& settings, const So
     add_row(solvers, {"dfsph", cell(spacing)}, o, {"no"});
     add_depths("dfsph", spacing, o);
   }
+  // Both solvers again with the law of the wall on the floor and end walls: the bed friction
+  // beyond the resolved laminar shear, the physics candidate the front's lead left open.
+  CsvTable wall_law = outcome_table({"solver", "spacing"}, {});
+  CsvTable wall_law_series{{"solver", "spacing", "t", "T", "Z_sim", "Z_exp", "used"}, {}};
+  for (const char* solver : {"wcsph", "dfsph"})
+    for (double spacing : plan.dam_spacings) {
+      DamBreakCase c;
+      c.spacing = spacing;
+      c.pressure.solver = solver;
+      c.wall_law = true;
+      const DamBreakOutcome o = run_dam_break(scenes, c, reference);
+      log_line(settings, std::string("dam_break_front: ") + solver + " with wall_law at " +
+                             cell(spacing) + " m: " + summary(o) + ", RMS for T <= 3 " +
+                             fixed(o.rms_early, 3));
+      add_row(wall_law, {solver, cell(spacing)}, o, {});
+      for (const FrontSample& s : o.samples) {
+        const double z_exp =
+            s.reference >= 0 ? reference[static_cast<std::size_t>(s.reference)].Z : kNaN;
+        wall_law_series.rows.push_back({solver, cell(spacing), cell(s.t), cell(s.t * g.omega),
+                                        cell(s.front), cell(z_exp), yes_no(s.used)});
+      }
+    }
   const std::string a = out_path(settings, "dam_break_front.csv");
   const std::string b = out_path(settings, "dam_break_front_series.csv");
   const std::string d = out_path(settings, "dam_break_front_solvers.csv");
   const std::string e = out_path(settings, "dam_break_front_depths.csv");
+  const std::string f = out_path(settings, "dam_break_front_wall_law.csv");
+  const std::string h = out_path(settings, "dam_break_front_wall_law_series.csv");
   write_csv(a, table);
   write_csv(b, series);
   write_csv(d, solvers);
   write_csv(e, depths);
-  return {a, b, d, e};
+  write_csv(f, wall_law);
+  write_csv(h, wall_law_series);
+  return {a, b, d, e, f, h};
 }
 
 std::vector<std::string> compressibility(const StudySettings& settings, const SolverPlan& plan,

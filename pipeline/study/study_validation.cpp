@@ -136,77 +136,94 @@ std::vector<std::string> spheric_test2(const StudySettings& settings, const Solv
   const json shipped = json::parse(text);
   for (const json& probe : shipped.at("probes"))
     series.columns.push_back(probe.at("name").get<std::string>());
-  for (const std::string solver : {"wcsph", "dfsph"})
-    for (double spacing : plan.spheric_spacings) {
-      json doc = shipped;
-      doc["particle_spacing"] = spacing;
-      doc["time"]["duration"] = plan.spheric_duration;
-      PressureSolverChoice choice;
-      choice.solver = solver;
-      apply_pressure_solver(doc, choice);
-      // Parsed as the shipped file, so its mesh path resolves from data/scenes.
-      const sim::Scene scene = sim::parse_scene(doc.dump(), scene_path.string());
-      sim::Solver run(scene);
-      std::vector<sim::ProbeSample> samples = run.start_probes();
-      const auto start = Clock::now();
-      const sim::AdvanceReport report = run.advance_to(plan.spheric_duration);
-      const double wall = seconds_since(start);
-      samples.insert(samples.end(), report.probe_samples.begin(), report.probe_samples.end());
-      std::vector<Curve> curves(sensors.size());
-      for (const sim::ProbeSample& s : samples) {
-        const double T = s.time * time_scale;
-        std::vector<std::string> row = {solver, cell(spacing), cell(T)};
-        for (std::size_t k = 0; k < s.values.size(); ++k) {
-          const bool pressure = scene.probes[k].type == sim::ProbeSpec::Type::pressure ||
-                                scene.probes[k].type == sim::ProbeSpec::Type::wall_pressure;
-          // Pressures as p / (rho g H), heights and fronts in m.
-          row.push_back(cell(pressure ? s.values[k] / pressure_scale : s.values[k]));
-        }
-        series.rows.push_back(row);
-        for (std::size_t c = 0; c < sensors.size(); ++c) {
-          const std::size_t k = probe_index(scene, sensors[c].probe);
-          curves[c].T.push_back(T), curves[c].P.push_back(s.values[k] / pressure_scale);
-        }
+  // One case: its row of `table` and its samples in `samples_table`.
+  auto run_case = [&](const std::string& solver, double spacing, bool wall_law, CsvTable& table,
+                      CsvTable& samples_table) {
+    json doc = shipped;
+    doc["particle_spacing"] = spacing;
+    doc["time"]["duration"] = plan.spheric_duration;
+    PressureSolverChoice choice;
+    choice.solver = solver;
+    apply_pressure_solver(doc, choice);
+    if (wall_law) doc["effects"].push_back("wall_law");
+    // Parsed as the shipped file, so its mesh path resolves from data/scenes.
+    const sim::Scene scene = sim::parse_scene(doc.dump(), scene_path.string());
+    sim::Solver run(scene);
+    std::vector<sim::ProbeSample> samples = run.start_probes();
+    const auto start = Clock::now();
+    const sim::AdvanceReport report = run.advance_to(plan.spheric_duration);
+    const double wall = seconds_since(start);
+    samples.insert(samples.end(), report.probe_samples.begin(), report.probe_samples.end());
+    std::vector<Curve> curves(sensors.size());
+    for (const sim::ProbeSample& s : samples) {
+      const double T = s.time * time_scale;
+      std::vector<std::string> row = {solver, cell(spacing), cell(T)};
+      for (std::size_t k = 0; k < s.values.size(); ++k) {
+        const bool pressure = scene.probes[k].type == sim::ProbeSpec::Type::pressure ||
+                              scene.probes[k].type == sim::ProbeSpec::Type::wall_pressure;
+        // Pressures as p / (rho g H), heights and fronts in m.
+        row.push_back(cell(pressure ? s.values[k] / pressure_scale : s.values[k]));
       }
-      std::vector<std::string> row = {solver,
-                                      cell(spacing),
-                                      std::to_string(run.fluid_count()),
-                                      std::to_string(run.boundary_count()),
-                                      cell(wall),
-                                      cell(plan.spheric_duration),
-                                      std::to_string(report.steps)};
-      std::vector<std::string> met;
-      std::string line = "spheric_test2: " + solver + " at " + cell(spacing) + " m, " +
-                         std::to_string(run.fluid_count()) + " particles, " + fixed(wall, 1) +
-                         " s:";
+      samples_table.rows.push_back(row);
       for (std::size_t c = 0; c < sensors.size(); ++c) {
-        const Reading r = read_of(curves[c]), &e = *sensors[c].reference;
-        const double errors[3] = {relative(r.impact, e.impact), relative(r.peak, e.peak),
-                                  relative(r.plateau, e.plateau)};
-        const double values[3] = {r.impact, r.peak, r.plateau},
-                     measured[3] = {e.impact, e.peak, e.plateau};
-        const double targets[3] = {kImpactTarget, kPeakTarget, kPlateauTarget};
-        for (int q = 0; q < 3; ++q) {
-          row.push_back(cell(values[q]));
-          row.push_back(cell(measured[q]));
-          row.push_back(cell(errors[q]));
-          if (sensors[c].measured == &exp_p1)
-            met.push_back(yes_no(std::abs(errors[q]) <= targets[q]));
-        }
-        line += " " + sensors[c].probe + " impact " + fixed(r.impact, 3) + " peak " +
-                fixed(r.peak, 2) + " plateau " + fixed(r.plateau, 3) + ";";
+        const std::size_t k = probe_index(scene, sensors[c].probe);
+        curves[c].T.push_back(T), curves[c].P.push_back(s.values[k] / pressure_scale);
       }
-      row.insert(row.end(), met.begin(), met.end());
-      row.push_back(yes_no(solver == "wcsph" && same(spacing, shipped["particle_spacing"])));
-      summary.rows.push_back(row);
-      log_line(settings, line + " measured P1 impact " + fixed(ref1.impact, 3) + " peak " +
-                             fixed(ref1.peak, 2) + " plateau " + fixed(ref1.plateau, 3));
     }
+    std::vector<std::string> row = {solver,
+                                    cell(spacing),
+                                    std::to_string(run.fluid_count()),
+                                    std::to_string(run.boundary_count()),
+                                    cell(wall),
+                                    cell(plan.spheric_duration),
+                                    std::to_string(report.steps)};
+    std::vector<std::string> met;
+    std::string line = "spheric_test2: " + solver + (wall_law ? " with wall_law" : "") + " at " +
+                       cell(spacing) + " m, " + std::to_string(run.fluid_count()) + " particles, " +
+                       fixed(wall, 1) + " s:";
+    for (std::size_t c = 0; c < sensors.size(); ++c) {
+      const Reading r = read_of(curves[c]), &e = *sensors[c].reference;
+      const double errors[3] = {relative(r.impact, e.impact), relative(r.peak, e.peak),
+                                relative(r.plateau, e.plateau)};
+      const double values[3] = {r.impact, r.peak, r.plateau},
+                   measured[3] = {e.impact, e.peak, e.plateau};
+      const double targets[3] = {kImpactTarget, kPeakTarget, kPlateauTarget};
+      for (int q = 0; q < 3; ++q) {
+        row.push_back(cell(values[q]));
+        row.push_back(cell(measured[q]));
+        row.push_back(cell(errors[q]));
+        if (sensors[c].measured == &exp_p1)
+          met.push_back(yes_no(std::abs(errors[q]) <= targets[q]));
+      }
+      line += " " + sensors[c].probe + " impact " + fixed(r.impact, 3) + " peak " +
+              fixed(r.peak, 2) + " plateau " + fixed(r.plateau, 3) + ";";
+    }
+    row.insert(row.end(), met.begin(), met.end());
+    row.push_back(
+        yes_no(!wall_law && solver == "wcsph" && same(spacing, shipped["particle_spacing"])));
+    table.rows.push_back(row);
+    log_line(settings, line + " measured P1 impact " + fixed(ref1.impact, 3) + " peak " +
+                           fixed(ref1.peak, 2) + " plateau " + fixed(ref1.plateau, 3));
+  };
+  for (const std::string solver : {"wcsph", "dfsph"})
+    for (double spacing : plan.spheric_spacings)
+      run_case(solver, spacing, false, summary, series);
+  // The law of the wall on the tank and the obstacle: the bed friction the column's front
+  // measures (dam_break_front_wall_law.csv), on the flow that reaches the sensors.
+  CsvTable wall_law = summary, wall_law_series = series;
+  wall_law.rows.clear(), wall_law_series.rows.clear();
+  for (const std::string solver : {"wcsph", "dfsph"})
+    for (double spacing : plan.spheric_wall_law_spacings)
+      run_case(solver, spacing, true, wall_law, wall_law_series);
   const std::string a = out_path(settings, "spheric_test2.csv");
   const std::string b = out_path(settings, "spheric_test2_series.csv");
+  const std::string c = out_path(settings, "spheric_test2_wall_law.csv");
+  const std::string d = out_path(settings, "spheric_test2_wall_law_series.csv");
   write_csv(a, summary);
   write_csv(b, series);
-  return {a, b};
+  write_csv(c, wall_law);
+  write_csv(d, wall_law_series);
+  return {a, b, c, d};
 }
 
 } // namespace tait::study::internal

@@ -62,9 +62,7 @@ def _plot(directory, rows, default_cfl):
     ax.set_ylabel("fastest particle / bound")
     ax.set_title("Fastest particle after any step against the spacing")
     ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    name = "impacts_speed.png"
-    fig.savefig(os.path.join(directory, name))
+    name = study_tables.save_figure(fig, directory, "impacts_speed.png")
     plt.close(fig)
     return name
 

@@ -859,6 +859,13 @@ def validation_section(directory, md):
         md.append(text.rstrip() + "\n")
 
 
+def wall_law_section(directory, md):
+    module = sibling_module("wall_law_report")
+    text = module.section(directory) if module else ""
+    if text:
+        md.append(text.rstrip() + "\n")
+
+
 def impacts_section(directory, md):
     module = sibling_module("impacts_report")
     text = module.section(directory) if module else ""
@@ -923,6 +930,7 @@ def main(argv):
     hydrostatic_section(directory, study, md)
     pressure_section(directory, study, md)
     validation_section(directory, md)
+    wall_law_section(directory, md)
     impacts_section(directory, md)
     reconstruction_section(directory, md)
     path = os.path.join(directory, "accuracy.md")

@@ -32,3 +32,11 @@ def table(header, rows):
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
     return "\n".join(lines) + "\n"
+
+
+def save_figure(fig, directory, name):
+    """Lays out `fig`, writes it to DIRECTORY/NAME, closes it and returns NAME."""
+    fig.tight_layout()
+    fig.savefig(os.path.join(directory, name))
+    fig.clf()
+    return name

@@ -392,6 +392,40 @@ void check_front_solvers_csv(const fs::path& out) {
   }
 }
 
+// The column with the law of the wall: both solvers at every spacing, the same particles as the
+// free-slip runs, and a front that leads no more than the free-slip one's (friction on the floor
+// only takes momentum out: its bias is lower at every spacing with both solvers).
+void check_front_wall_law_csv(const fs::path& out) {
+  const tait::study::SolverPlan plan = tait::study::solver_plan(true);
+  const Csv law = read_csv(out / "dam_break_front_wall_law.csv");
+  const Csv free = read_csv(out / "dam_break_front_solvers.csv");
+  ASSERT_EQ(law.rows.size(), 2 * plan.dam_spacings.size());
+  ASSERT_EQ(free.rows.size(), law.rows.size());
+  for (std::size_t k = 0; k < law.rows.size(); ++k) {
+    const auto& row = law.rows[k];
+    EXPECT_EQ(row.at("solver"), free.rows[k].at("solver"));
+    EXPECT_EQ(row.at("spacing"), free.rows[k].at("spacing"));
+    EXPECT_EQ(row.at("particles"), free.rows[k].at("particles"));
+    ASSERT_EQ(row.at("stable"), "yes") << k;
+    EXPECT_LT(number(row, "bias"), number(free.rows[k], "bias")) << row.at("solver") << " " << k;
+  }
+  const Csv series = read_csv(out / "dam_break_front_wall_law_series.csv");
+  EXPECT_GT(series.rows.size(), law.rows.size());
+  // SPHERIC Test 2 with the law: both solvers at its spacings, the same readings' columns, and
+  // an impact no earlier than with free-slip walls at the same spacing.
+  const Csv spheric_law = read_csv(out / "spheric_test2_wall_law.csv");
+  const Csv spheric = read_csv(out / "spheric_test2.csv");
+  ASSERT_EQ(spheric_law.rows.size(), 2 * plan.spheric_wall_law_spacings.size());
+  for (const auto& row : spheric_law.rows) {
+    for (const auto& free_row : spheric.rows) {
+      if (free_row.at("solver") != row.at("solver") || free_row.at("spacing") != row.at("spacing"))
+        continue;
+      EXPECT_GE(number(row, "P1_wall_impact"), number(free_row, "P1_wall_impact"))
+          << row.at("solver");
+    }
+  }
+}
+
 void check_gate_csv(const fs::path& out) {
   const tait::study::SolverPlan plan = tait::study::solver_plan(true);
   const Csv gate = read_csv(out / "dam_break_gate.csv");
@@ -534,6 +568,7 @@ TEST(Study, Quick) {
     check_front_solvers_csv(out);
     check_impacts_csv(out);
     check_front_depths_csv(out);
+    check_front_wall_law_csv(out);
   }
   {
     SCOPED_TRACE("rows of the reconstruction CSV");

@@ -653,6 +653,19 @@ std::vector<std::string> dam_break_front(const StudySettings& settings, const So
       {"solver", "spacing", "depth_in_columns", "depth", "rms_error_early", "rms_error", "bias"},
       {}};
   const DamBreakGeometry& g = scenes.geometry();
+  // A run's samples as rows of a series table: its case cells, then t, T, Z_sim, Z_exp, used.
+  auto add_series = [&](CsvTable& into, std::vector<std::string> case_cells,
+                        const DamBreakOutcome& o) {
+    for (const FrontSample& s : o.samples) {
+      const double z_exp =
+          s.reference >= 0 ? reference[static_cast<std::size_t>(s.reference)].Z : kNaN;
+      std::vector<std::string> row = case_cells;
+      for (std::string c :
+           {cell(s.t), cell(s.t * g.omega), cell(s.front), cell(z_exp), yes_no(s.used)})
+        row.push_back(std::move(c));
+      into.rows.push_back(std::move(row));
+    }
+  };
   auto add_depths = [&](const std::string& solver, double spacing, const DamBreakOutcome& o) {
     for (std::size_t k = 0; k < kFrontDepthsInColumns.size(); ++k)
       depths.rows.push_back({solver, cell(spacing), cell(kFrontDepthsInColumns[k]),
@@ -669,12 +682,7 @@ std::vector<std::string> dam_break_front(const StudySettings& settings, const So
     add_row(table, {cell(spacing)}, o, {cell(kTankLengthInColumns), shipped});
     add_row(solvers, {"wcsph", cell(spacing)}, o, {shipped});
     add_depths("wcsph", spacing, o);
-    for (const FrontSample& s : o.samples) {
-      const double z_exp =
-          s.reference >= 0 ? reference[static_cast<std::size_t>(s.reference)].Z : kNaN;
-      series.rows.push_back({cell(spacing), cell(s.t), cell(s.t * g.omega), cell(s.front),
-                             cell(z_exp), yes_no(s.used)});
-    }
+    add_series(series, {cell(spacing)}, o);
   }
   // DFSPH at every spacing too (after WCSPH's rows, the cases above), for the early-front RMS
   // the issue asks of both pressure solvers.
@@ -703,12 +711,7 @@ std::vector<std::string> dam_break_front(const StudySettings& settings, const So
                              cell(spacing) + " m: " + summary(o) + ", RMS for T <= 3 " +
                              fixed(o.rms_early, 3));
       add_row(wall_law, {solver, cell(spacing)}, o, {});
-      for (const FrontSample& s : o.samples) {
-        const double z_exp =
-            s.reference >= 0 ? reference[static_cast<std::size_t>(s.reference)].Z : kNaN;
-        wall_law_series.rows.push_back({solver, cell(spacing), cell(s.t), cell(s.t * g.omega),
-                                        cell(s.front), cell(z_exp), yes_no(s.used)});
-      }
+      add_series(wall_law_series, {solver, cell(spacing)}, o);
     }
   const std::string a = out_path(settings, "dam_break_front.csv");
   const std::string b = out_path(settings, "dam_break_front_series.csv");

@@ -35,8 +35,7 @@ def table(header, rows):
 
 
 def save_figure(fig, directory, name):
-    """Lays out `fig`, writes it to DIRECTORY/NAME, closes it and returns NAME."""
+    """Lays out `fig`, writes it to DIRECTORY/NAME and returns NAME (the caller closes it)."""
     fig.tight_layout()
     fig.savefig(os.path.join(directory, name))
-    fig.clf()
     return name

@@ -83,6 +83,8 @@ struct InitialState {
   /// Extent of the walled box (m, from the container's min corner): the container's, with the
   /// max faces snapped inward (by less than one spacing) onto the fluid lattice.
   Vec3 extent{};
+  /// Distance from a flat wall's boundary layer to the first fluid layer, m (wall_gap()).
+  double gap = 0;
 };
 
 /// Local origin of a scene: the container's min corner.

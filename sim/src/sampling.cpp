@@ -268,6 +268,7 @@ InitialState sample_scene(const Scene& scene) {
   // 1.064 rho0 -- a pressure of 0.5 k that blows surface particles off the walls. Without
   // walls the lattice starts s/2 inside the container.
   const double gap = walls ? wall_gap(scene) : 0.5 * scene.particle_spacing;
+  state.gap = gap;
   const std::vector<LoadedCollider> solids = load_colliders(scene);
   std::array<int, 3> count{};
   sample_fluid(scene, gap, solids, state, count);

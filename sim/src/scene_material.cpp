@@ -95,10 +95,7 @@ void parse_wall_friction(const ObjectReader& m, Scene& s, const std::string& fil
             "the effect \"wall_law\" is listed, so the viscosity must be positive (Pa s; the law "
             "of the wall's sublayer is mu u / y)");
   // Slip faces say which walls give the law of the wall no shear: without it they mean nothing.
-  bool any_slip = false;
-  for (bool slip : s.slip_faces)
-    any_slip = any_slip || slip;
-  if (any_slip)
+  if (s.any_face_slip())
     require(s.effects.has(Effect::wall_law), file, "container.slip",
             "names faces without wall shear, but the effect \"wall_law\" is not listed (slip "
             "faces are the law of the wall's; \"wall_friction\" acts on every wall)");

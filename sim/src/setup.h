@@ -23,10 +23,6 @@
 
 namespace tait::sim {
 
-/// Distance (m) between a flat wall's boundary layer and the first fluid layer at which that
-/// layer starts at rest density (sampling.cpp, see sample_scene).
-double wall_gap(const Scene& scene);
-
 /// Initial mass: an interior particle of the lattice has density exactly rho0 (Akinci et al.
 /// 2012 and Ihmsen et al. 2014 choose m = rho0 V; here V = 1 / sum_lattice W, the lattice sum
 /// of the density kernel, so the summation density of the initial lattice is rho0).
@@ -113,7 +109,7 @@ template <typename Real> void setup_core(SolverCore<Real>& core, InitialState st
   core.surface_tension = surface_tension_coefficient(scene, core.mass);
   if (scene.effects.has(Effect::wall_law)) {
     // In double, with the scene's density kernel, whatever the solver's precision.
-    const double s = scene.particle_spacing, gap = wall_gap(scene);
+    const double s = scene.particle_spacing, gap = state.gap;
     core.wall_shear_scale = scene.solver.kernel == KernelFamily::muller
                                 ? wall_shear_scale(MullerSet<double>(core.H), s, gap, core.H)
                                 : wall_shear_scale(CubicSplineSet<double>(core.H), s, gap, core.H);

@@ -27,6 +27,9 @@ namespace tait::sim {
 /// Fluid lattice (spacing s, first point a wall gap inside the container's min corner) clipped
 /// to the fluid blocks, the container walls and colliders sampled evenly (sampling.cpp).
 InitialState sample_scene(const Scene& scene);
+/// Distance (m) between a flat wall's boundary layer and the first fluid layer at which that
+/// layer starts at rest density (see sample_scene).
+double wall_gap(const Scene& scene);
 
 /// Solver interface the facade forwards to.
 class Solver::Impl {

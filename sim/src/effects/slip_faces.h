@@ -18,9 +18,9 @@ template <typename Real> struct SlipFaces {
   Real max_plane[3] = {0, 0, 0}; ///< local coordinate of each axis's max face, m (min: 0)
   Real tolerance = 0;            ///< m: the wall lattice's points lie on the planes to rounding
 
-  explicit SlipFaces(const SolverCore<Real>& core) {
+  explicit SlipFaces(const SolverCore<Real>& core) : any(core.scene.any_face_slip()) {
     for (int f = 0; f < 6; ++f)
-      any = (face[f] = core.scene.slip_faces[f]) || any;
+      face[f] = core.scene.slip_faces[f];
     for (int a = 0; a < 3; ++a)
       max_plane[a] = Real(core.extent[a]);
     // The walls' lattice points sit on the planes up to the rounding of i * step (and of the

@@ -271,6 +271,12 @@ struct Scene {
       if (open) return true;
     return false;
   }
+  /// True when any container face is slip (container.slip).
+  bool any_face_slip() const {
+    for (bool slip : slip_faces)
+      if (slip) return true;
+    return false;
+  }
 };
 
 /// Reads and validates a scene file. Throws tait::InputError "FILE: path.to.field: message".

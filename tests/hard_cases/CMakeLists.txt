@@ -7,3 +7,5 @@ target_include_directories(test_hard_reconstruct PRIVATE ${PROJECT_SOURCE_DIR}/t
 # Solver cases (test_hard_sim.cpp; the deep column, minutes long, in the slow suite).
 tait_add_test(test_hard_sim SOURCES test_hard_sim.cpp LIBS tait_sim)
 tait_add_test(test_hard_sim_slow SOURCES test_hard_sim_slow.cpp LIBS tait_sim LABEL slow)
+# A flat impact against pressure-impulse theory (pressure_impulse.h), with each pressure solver.
+tait_add_test(test_hard_flat_impact SOURCES test_flat_impact.cpp LIBS tait_sim)

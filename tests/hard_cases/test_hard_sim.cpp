@@ -53,6 +53,11 @@ TEST_P(HardCases, BlockThrownIntoACornerAtThirtyMetresPerSecond) {
   // corner where the floor meets two walls), default material, water's viscosity.
   const Figures f = run(GetParam(), "into_corner", shipped_scene("impact_into_corner"));
   expect_stable(f);
+  // Not held by either solver (116 m/s with DFSPH, 160 with WCSPH, against 99.4), nor with
+  // artificial viscosity up to alpha = 1: the block meets the floor and a wall at once and its
+  // corner particle is squeezed out along the stopped edge. Pressure-impulse theory gives the
+  // continuum 65 m/s at that site the instant after the impact at this spacing, and more than
+  // the bound at 2.5 mm (docs/accuracy.md, "Violent impacts"; scripts/study/pressure_impulse.py).
   check_impact(f, 30.0, 0.5, false);
 }
 

@@ -5,18 +5,23 @@ Pressure-impulse theory (Cooker & Peregrine 1995, "Pressure-impulse theory for l
 problems", J. Fluid Mech. 297, eqs. 2.1-2.4; Batchelor 1967, section 6.10): when a box of liquid
 meets a rigid wall the pressure impulse P = integral of p dt over the impact satisfies Laplace's
 equation in the box, P = 0 on its free faces, dP/dn = 0 on a wall it only slides along, and
-dP/dn = -rho V on the face it hits at speed V. The velocity just after the impact is
-u = u_before - grad P / rho. At an edge where the struck face meets a free face, grad P grows like
-log(1 / distance) (the cosine series below sum to -(2/pi) log tan(pi s / 2L) there), so the
-speed the continuum gives at the lattice site nearest such an edge rises without bound as the
-spacing refines. That is the velocity the instant after the impact, before the flow that follows
-speeds the sheets up further.
+dP/dn = -rho V on the face it hits at speed V (n pointing into the liquid). The velocity just
+after the impact is u = u_before - grad P / rho. Near an edge where the struck face meets a free
+face the tangential part of grad P / rho grows like (2 V / pi) log(1 / distance) (locally
+P = -rho V y - (2 rho V / pi) Re(z log z); the free-free series below sum to
+-(2/pi) log tan(pi s / 2 W) across a free-free width W), so the speed the continuum gives at
+the lattice site nearest such an edge rises without bound as the spacing refines. That is the
+velocity the instant after the impact; the flow that follows (the block pressing on, the
+sheets meeting other walls) is not covered by the theory.
 
 For each shipped impact scene (data/scenes/impact_*.json) this prints, at spacings from the
 scene's 2 cm down, the fastest speed of the series at the block's lattice sites (particle
 centres at (k + 1/2) dx from its faces, as tait seeds a box), against the bound of issue 15,
-3 x (fastest initial speed + sqrt(2 g H_tank)), and the share of the momentum (for one struck
-face: also of the kinetic energy, Kelvin's impulse-energy relation) that the impact takes.
+3 x (fastest initial speed + sqrt(2 g H_tank)), and what the impact leaves of the momentum along
+the struck faces' normals and of the kinetic energy, as means over the lattice (for one struck
+face the series gives both exactly, I / (M V) taken: Kelvin's impulse-energy relation). The
+sites are (k + 1/2) length / n with n = round(length / dx): tait seeds a global lattice, which
+moves the figures by about 0.1 m/s.
 
   scripts/study/pressure_impulse.py [--modes 400]
 """
@@ -78,30 +83,35 @@ def lattice(length, spacing):
 
 def wall_case(size, speed, spacing, count):
     """A block on the floor thrown at `speed` face-on into a wall (free top, sides and back);
-    also the head-on case, whose plane of symmetry is such a wall."""
+    also the head-on case, whose plane of symmetry is such a wall. Returns the fastest site's
+    speed, the lattice means of the momentum along the normal and of the kinetic energy after
+    the impact (shares of the start), and the series' exact share taken."""
     sites = [lattice(s, spacing) for s in size]
     du, share = impact(size, ("wf", "ff"), speed, sites, count)
-    u = np.sqrt((du[0] - speed) ** 2 + du[1] ** 2 + du[2] ** 2)
-    return float(u.max()), share
+    u2 = (du[0] - speed) ** 2 + du[1] ** 2 + du[2] ** 2
+    kept = float(1 - du[0].mean() / speed)
+    return float(np.sqrt(u2.max())), kept, float(u2.mean() / speed**2), share
 
 
 def corner_case(size, velocity, spacing, count):
     """A cube thrown diagonally into a corner: it meets the floor (y) and one wall (z) at once,
     its x component runs on towards the far wall. Superposition of the two struck faces, each
-    solved with the other as a wall the fluid slides along."""
+    solved with the other as a wall the fluid slides along (the boundary conditions add up on
+    every face). Returns as wall_case, the momentum kept being the mean of the y and z ones."""
     lx, ly, lz = size
     vx, vy, vz = velocity
     x, y, z = (lattice(s, spacing) for s in size)
     # Struck on y = 0: xi = y, s = z (wall at z = 0), t = x (free ends).
-    du_y, share_y = impact((ly, lz, lx), ("wf", "ff"), vy, (y, z, x), count)
+    du_y, _ = impact((ly, lz, lx), ("wf", "ff"), vy, (y, z, x), count)
     # Struck on z = 0: xi = z, s = y (the floor at y = 0), t = x.
-    du_z, share_z = impact((lz, ly, lx), ("wf", "ff"), vz, (z, y, x), count)
+    du_z, _ = impact((lz, ly, lx), ("wf", "ff"), vz, (z, y, x), count)
     # Into (y, z, x) order: the first is already (y, z, x); the second is (z, y, x).
     ux = vx + du_y[2] + np.transpose(du_z[2], (1, 0, 2))
     uy = -vy + du_y[0] + np.transpose(du_z[1], (1, 0, 2))
     uz = -vz + du_y[1] + np.transpose(du_z[0], (1, 0, 2))
-    u = np.sqrt(ux**2 + uy**2 + uz**2)
-    return float(u.max()), (share_y, share_z)
+    u2 = ux**2 + uy**2 + uz**2
+    kept = float(0.5 * (-uy.mean() / vy - uz.mean() / vz))
+    return float(np.sqrt(u2.max())), kept, float(u2.mean() / (vx**2 + vy**2 + vz**2)), None
 
 
 def main():
@@ -114,24 +124,24 @@ def main():
     cases = [("impact_into_wall", "wall", (0.2, 0.2, 0.2), 20.0, 0.5),
              ("impact_head_on", "wall", (0.25, 0.2, 0.2), 5.0, 0.4),
              ("impact_into_corner", "corner", (0.2, 0.2, 0.2), 30.0, 0.5)]
-    print("| scene | spacing, mm | theory's fastest site, m/s | x initial speed | x bound |")
-    print("|---|---|---|---|---|")
+    print("| scene | spacing, mm | theory's fastest site, m/s | x initial speed | x bound | "
+          "momentum kept along the struck normal(s) | kinetic energy kept |")
+    print("|---|---|---|---|---|---|---|")
     for name, kind, size, speed, tank in cases:
         bound = 3 * (speed + math.sqrt(2 * g * tank))
         for dx in spacings:
             if kind == "wall":
-                fastest, share = wall_case(size, speed, dx, args.modes)
+                fastest, kept, energy, share = wall_case(size, speed, dx, args.modes)
             else:
                 c = speed / math.sqrt(3)
-                fastest, share = corner_case(size, (c, c, c), dx, args.modes)
+                fastest, kept, energy, share = corner_case(size, (c, c, c), dx, args.modes)
             print(f"| {name} | {1000 * dx:g} | {fastest:.1f} | {fastest / speed:.2f} | "
-                  f"{fastest / bound:.2f} |")
-        if kind == "wall":
-            print(f"| {name}: the impact takes {100 * share:.1f}% of the momentum and of the "
-                  f"kinetic energy (bound {bound:.1f} m/s) | | | | |")
+                  f"{fastest / bound:.2f} | {kept:.3f} | {energy:.3f} |")
+        if share is not None:
+            print(f"| {name}: the series' share taken, I / (M V), of the momentum and the kinetic "
+                  f"energy: {100 * share:.1f}% (bound {bound:.1f} m/s) | | | | | | |")
         else:
-            print(f"| {name}: each struck face takes {100 * share[0]:.1f}% of its velocity "
-                  f"component's momentum (bound {bound:.1f} m/s) | | | | |")
+            print(f"| {name}: bound {bound:.1f} m/s | | | | | | |")
 
 
 if __name__ == "__main__":

@@ -1,10 +1,17 @@
 // A flat impact against pressure-impulse theory (pressure_impulse.h): a block of liquid that
-// hits a wall face-on gives up at least the theory's share I / (M V) of its momentum towards the
-// wall, and of its mechanical energy, however the flow goes on. The wall pushes only outwards,
-// so the momentum towards it cannot come back; an incompressible impact turns V I / 2 of the
-// kinetic energy into pressure waves at once (Kelvin), and the later impacts of its sheets
-// only take more. The case is the shipped `impact_into_wall` (a 0.2 m block on the floor at
-// 20 m/s), until 30 ms (its front meets the wall at 13.6 ms).
+// hits a wall face-on gives up at once the theory's share I / (M V) of its momentum towards the
+// wall and, in the incompressible limit, the same share of its kinetic energy (Kelvin); the
+// block pressing on behind and the later impacts of its sheets only take more (fixed walls do no
+// work; gravity is counted in the potential energy). The case is the shipped
+// `impact_into_wall` (a 0.2 m block on the floor at 20 m/s), to 25 ms: its front meets the wall
+// at 13.6 ms and has crossed the boundary's support (two spacings) by about 16 ms, when the
+// impulsive phase is over; its jets reach the far wall, whose push would return momentum
+// towards the impact wall, after about 27 ms.
+//
+// The energy check asks for the incompressible limit. A weakly compressible fluid without
+// dissipation conserves its energy, kinetic plus compression: its pressure waves carry the
+// impact's share and give it back to the flow (WCSPH without artificial viscosity keeps 99.6%
+// of the mechanical energy here, measured), where the liquid it stands for loses it.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -33,9 +40,8 @@ TEST(PressureImpulse, SeriesMeetsItsLimits) {
 }
 
 /// The pressure solvers the oracle holds for. WCSPH is run with Monaghan's artificial
-/// viscosity (alpha = 0.1, the usual value for impacts): without it its pressure waves give the
-/// impact's energy back to the flow (99% of the mechanical energy kept at 30 ms, measured;
-/// docs/accuracy.md, "Violent impacts").
+/// viscosity (alpha = 0.1, the usual value for impacts), which dissipates the energy its
+/// pressure waves carry (see the file comment; docs/accuracy.md, "Violent impacts").
 const char* const kImpactSolvers[] = {"dfsph", "wcsph_artificial_viscosity"};
 
 class FlatImpact : public ::testing::TestWithParam<const char*> {};
@@ -45,8 +51,8 @@ TEST_P(FlatImpact, GivesUpAtLeastThePressureImpulseShare) {
   const std::string variant = GetParam();
   const std::string solver = variant == "dfsph" ? "dfsph" : "wcsph";
   nlohmann::json doc = nlohmann::json::parse(for_solver(shipped_scene("impact_into_wall"), solver));
-  doc["time"]["duration"] = 0.03;
-  doc["time"]["fps"] = 200;
+  doc["time"]["duration"] = 0.025;
+  doc["time"]["fps"] = 1000;
   if (variant == "wcsph_artificial_viscosity") {
     doc["effects"].push_back("artificial_viscosity");
     doc["material"]["artificial_viscosity"] = 0.1;
@@ -54,7 +60,7 @@ TEST_P(FlatImpact, GivesUpAtLeastThePressureImpulseShare) {
   const Scene scene = parse_scene(doc.dump(), "flat_impact.json");
   const RunResult result = run_simulation(scene, RunSettings{});
   const auto& frames = result.frames;
-  ASSERT_EQ(frames.size(), 7u);
+  ASSERT_EQ(frames.size(), 26u);
 
   // The block as the scene seeds it: 0.2 m along x (towards the wall), 0.2 m high on the floor,
   // 0.2 m wide, at 20 m/s.
@@ -63,16 +69,17 @@ TEST_P(FlatImpact, GivesUpAtLeastThePressureImpulseShare) {
   const double momentum0 = start.momentum[0];
   const double energy0 = start.kinetic_energy + start.potential_energy;
   ASSERT_GT(momentum0, 0.0);
+  // Kelvin: the energy lost is V I / 2 = share x the kinetic energy of the block's motion.
+  const double energy_bound = energy0 - share * start.kinetic_energy;
   for (const FrameRecord& r : frames) {
-    if (r.time < 0.02 - 1e-9) continue; // the impact is 13.6-17 ms; look from 20 ms on
+    if (r.time < 0.016 - 1e-9) continue; // from the end of the impulsive phase on
     const double energy = r.stats.kinetic_energy + r.stats.potential_energy;
-    std::printf("[ flat impact ] %s at %.0f ms: momentum towards the wall %.3f of the start, "
-                "mechanical energy %.3f; theory at most %.3f for both\n",
-                variant.c_str(), 1000 * r.time, r.stats.momentum[0] / momentum0, energy / energy0,
-                1 - share);
+    std::printf("[ flat impact ] %s at %.0f ms: momentum towards the wall %.3f of the start "
+                "(theory: at most %.3f), mechanical energy %.3f (at most %.3f)\n",
+                variant.c_str(), 1000 * r.time, r.stats.momentum[0] / momentum0, 1 - share,
+                energy / energy0, energy_bound / energy0);
     EXPECT_LE(r.stats.momentum[0], (1 - share) * momentum0) << r.time;
-    // Kelvin: the energy lost is V I / 2 = share x the kinetic energy of the block's motion.
-    EXPECT_LE(energy, energy0 - share * start.kinetic_energy) << r.time;
+    EXPECT_LE(energy, energy_bound) << r.time;
   }
 }
 

@@ -8,9 +8,7 @@
 
 namespace tait::cli {
 
-namespace {
-
-std::vector<std::string> split(const std::string& line) {
+std::vector<std::string> split_csv_line(const std::string& line) {
   std::vector<std::string> cells;
   std::stringstream in(line);
   std::string cell;
@@ -19,8 +17,6 @@ std::vector<std::string> split(const std::string& line) {
   if (!line.empty() && line.back() == ',') cells.emplace_back();
   return cells;
 }
-
-} // namespace
 
 const std::vector<double>& NumericCsv::column(const std::string& name,
                                               const std::string& path) const {
@@ -36,12 +32,12 @@ NumericCsv read_numeric_csv(const std::string& path, const std::string& open_hin
   NumericCsv table;
   std::string line;
   if (!std::getline(in, line)) throw InputError(path + ": line 1: empty file, no header");
-  table.names = split(line);
+  table.names = split_csv_line(line);
   if (!first_column.empty() && (table.names.empty() || table.names[0] != first_column))
     throw InputError(path + ": line 1: the header must start with \"" + first_column + "\"");
   table.columns.resize(table.names.size());
   for (int number = 2; std::getline(in, line); ++number) {
-    const std::vector<std::string> cells = split(line);
+    const std::vector<std::string> cells = split_csv_line(line);
     if (cells.size() != table.names.size())
       throw InputError(path + ": line " + std::to_string(number) + ": " +
                        std::to_string(cells.size()) + " fields, the header has " +

@@ -8,6 +8,10 @@
 
 namespace tait::cli {
 
+/// The cells of one CSV line split at commas (no quoting); a trailing comma gives an empty last
+/// cell.
+std::vector<std::string> split_csv_line(const std::string& line);
+
 /// A CSV file of numbers: its header's column names and one vector of values per column.
 struct NumericCsv {
   std::vector<std::string> names;

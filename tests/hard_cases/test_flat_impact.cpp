@@ -50,16 +50,15 @@ INSTANTIATE_TEST_SUITE_P(Solvers, FlatImpact, ::testing::ValuesIn(kImpactSolvers
 TEST_P(FlatImpact, GivesUpAtLeastThePressureImpulseShare) {
   const std::string variant = GetParam();
   const std::string solver = variant == "dfsph" ? "dfsph" : "wcsph";
-  nlohmann::json doc = nlohmann::json::parse(for_solver(shipped_scene("impact_into_wall"), solver));
+  nlohmann::json doc = nlohmann::json::parse(shipped_scene("impact_into_wall"));
   doc["time"]["duration"] = 0.025;
   doc["time"]["fps"] = 1000;
   if (variant == "wcsph_artificial_viscosity") {
     doc["effects"].push_back("artificial_viscosity");
     doc["material"]["artificial_viscosity"] = 0.1;
   }
-  const Scene scene = parse_scene(doc.dump(), "flat_impact.json");
-  const RunResult result = run_simulation(scene, RunSettings{});
-  const auto& frames = result.frames;
+  const Figures f = run(solver, "flat_impact", doc.dump());
+  const auto& frames = f.result.frames;
   ASSERT_EQ(frames.size(), 26u);
 
   // The block as the scene seeds it: 0.2 m along x (towards the wall), 0.2 m high on the floor,

@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "numeric_csv.h"
 #include "run_command.h"
 #include "study/study.h"
 
@@ -32,25 +33,15 @@ struct Csv {
   std::vector<std::map<std::string, std::string>> rows;
 };
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> cells;
-  std::stringstream s(line);
-  std::string c;
-  while (std::getline(s, c, ','))
-    cells.push_back(c);
-  if (!line.empty() && line.back() == ',') cells.emplace_back();
-  return cells;
-}
-
 Csv read_csv(const fs::path& path) {
   Csv csv;
   std::stringstream in(slurp(path.string()));
   std::string line;
   if (!std::getline(in, line)) return csv;
-  csv.columns = split(line);
+  csv.columns = tait::cli::split_csv_line(line);
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    const std::vector<std::string> cells = split(line);
+    const std::vector<std::string> cells = tait::cli::split_csv_line(line);
     EXPECT_EQ(cells.size(), csv.columns.size()) << path << ": " << line;
     std::map<std::string, std::string> row;
     for (std::size_t c = 0; c < csv.columns.size() && c < cells.size(); ++c)

@@ -55,6 +55,16 @@ inline constexpr double kLargestDensityErrorFactor = 10.0;
 // it costs 3% (2,030 steps) and keeps every frame's largest error below 3% (2.7%); measured
 // while the warm-start gate still left interior particles out (commit a6386f4).
 inline constexpr double kDensityStepErrorFactor = 2 * kLargestDensityErrorFactor;
+// The fraction of this step the density prediction's bound may shrink the next one to. The
+// next constant-density solve removes the compression this step left within the next step, as a
+// velocity of (compression) h / dt': shrunk at once, the shorter step removes it faster, which
+// leaves a larger excess for a still shorter step. Measured: a block started against a wall at
+// 20 m/s with a 1e-5 tolerance went from dt 2.5e-4 s with 6% left to 1.4e-5 s and then 1.6e-6 s,
+// at 160 and then 300 m/s, with 22x its kinetic energy; halving at most, the same block's kinetic
+// energy never rises above 0.88 of its start at tolerances from 1e-3 to 1e-5 (a third still let
+// it rise by 3%). The preview and the wall and corner impacts take the same steps; the head-on
+// impact's fastest particle, the most sensitive of them, went from 19.7 to 23.2 m/s.
+inline constexpr double kStepShrinkFactor = 0.5;
 // Fraction of the previous step's pressure a solve starts from (SPlisHSPlasH's warm start: the
 // whole of it overshoots where the flow has changed since). Both solves take it: without it the
 // divergence-free solve (0.3 iterations a step on average) saves two passes a step (measured on
@@ -331,10 +341,11 @@ private:
   // the next solve then removed in one step as a velocity of ~0.1 h / dt: particles shot out
   // of the corner at over 4x the impact speed. So the next step is the one at which the largest
   // excess of this step, scaled by (dt'/dt)^2, would be kDensityStepErrorFactor x the tolerance.
-  // Depends only on the state and last_dt, so a restored checkpoint gives the same step. Not
-  // with the Mueller set: its rate S_i takes the spiky gradient and its density poly6, so the
-  // prediction is off by a first-order term (measured in a 0.3 m dam break: the bound pinned the
-  // step at 7e-5 s instead of 3e-4 s, and the energy rose by 2.4% of what the fall released).
+  // Never below kStepShrinkFactor x this step. Depends only on the state and last_dt, so a
+  // restored checkpoint gives the same step. Not with the Mueller set: its rate S_i takes the
+  // spiky gradient and its density poly6, so the prediction is off by a first-order term
+  // (measured in a 0.3 m dam break: the bound pinned the step at 7e-5 s instead of 3e-4 s, and
+  // the energy rose by 2.4% of what the fall released).
   double prediction_step_limit(const SolverCore<Real>& core) const {
     const double dt = core.last_dt;
     if (dt <= 0 || core.scene.solver.kernel == KernelFamily::muller)
@@ -352,7 +363,7 @@ private:
         [](Real a, Real b) { return std::max(a, b); }); // a maximum: the same for any split
     const double bound = kDensityStepErrorFactor * settings_.density_tolerance * core.rho0;
     if (excess <= 0) return std::numeric_limits<double>::infinity();
-    return dt * std::sqrt(bound / double(excess));
+    return std::max(dt * std::sqrt(bound / double(excess)), kStepShrinkFactor * dt);
   }
 
   void factors(SolverCore<Real>& core) {

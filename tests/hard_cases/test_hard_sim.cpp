@@ -24,8 +24,9 @@ INSTANTIATE_TEST_SUITE_P(Solvers, HardCases, ::testing::ValuesIn(kSolvers));
 TEST_P(HardCases, BlocksCollidingHeadOnAtFiveMetresPerSecond) {
   const Figures f = run(GetParam(), "head_on", shipped_scene("impact_head_on"));
   expect_stable(f);
-  // Held by DFSPH at this spacing and CFL number (19.7 m/s measured; 30.8 before its warm start
-  // was gated); WCSPH peaks at 25.1 m/s between frames, 7% above the bound. Neither holds it at
+  // Held by DFSPH at this spacing and CFL number (23.2 m/s measured; 19.7 before its step bound
+  // was kept from shrinking a step by more than half, 30.8 before its warm start was gated);
+  // WCSPH peaks at 25.1 m/s between frames, 7% above the bound. Neither holds it at
   // finer spacings or (DFSPH) smaller steps: docs/accuracy.md, "Violent impacts".
   check_impact(f, 5.0, 0.4, is_dfsph());
 }

@@ -162,6 +162,38 @@ TEST(Dfsph, DamBreakGainsNoEnergy) {
   }
 }
 
+TEST(Dfsph, ABlockStartedAgainstAWallGainsNoEnergyAtATightTolerance) {
+  // A block seeded against a wall and moving into it at 20 m/s, no gravity, no viscosity: the
+  // walls are still, so nothing can add kinetic energy. The first step (2.5e-4 s, before any
+  // step bound) leaves 6% of compression; if the solver's bound on the next step shrank it at
+  // once (to 1.4e-5 s), the solve would remove that compression as a velocity 18x faster, and so
+  // on: 160, then 300 m/s and 22x the kinetic energy at tolerance 1e-5 (measured before the
+  // bound was limited to halving a step, kStepShrinkFactor). Now at most 0.88 of the start.
+  for (const char* tolerance : {"1e-4", "1e-5"}) {
+    const Scene scene = make_scene(
+        R"(["pressure", "walls"])",
+        R"([{"box": {"min": [0.6, 0.0, 0.05], "max": [0.8, 0.2, 0.25]}, "velocity": [20, 0, 0]}])",
+        R"({"min": [0, 0, 0], "max": [0.8, 0.5, 0.3]})",
+        R"({"rest_density": 1000, "viscosity": 0})",
+        std::string(R"(, "gravity": [0, 0, 0], "solver": {"pressure_solver": "dfsph", )") +
+            R"("density_tolerance": )" + tolerance + R"(, "divergence_tolerance": )" + tolerance +
+            "}");
+    Solver solver(scene);
+    const double start = solver.stats().kinetic_energy;
+    double largest = 0, fastest = 0;
+    for (int k = 1; k <= 4; ++k) {
+      solver.advance_to(0.0005 * k);
+      const StateStats s = solver.stats();
+      largest = std::max(largest, s.kinetic_energy / start);
+      fastest = std::max(fastest, s.max_speed);
+    }
+    std::printf("[ dfsph block against a wall, tolerance %s ] kinetic energy at most %.3g of its "
+                "start, fastest %.1f m/s, %llu steps\n",
+                tolerance, largest, fastest, static_cast<unsigned long long>(solver.steps()));
+    EXPECT_LE(largest, 1.0) << tolerance;
+  }
+}
+
 TEST(Dfsph, BitIdenticalAcrossThreadCountsAndThroughACheckpoint) {
   const Scene scene = make_scene(R"(["gravity", "pressure", "viscosity", "walls"])",
                                  R"([{"box": {"min": [0, 0, 0], "max": [0.15, 0.3, 0.15]}}])",
